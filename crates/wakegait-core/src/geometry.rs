@@ -245,7 +245,8 @@ pub struct BladeElements {
     pub total_arc_length: f64,
     /// Edge stations `s_j` [m], len = n + 1.
     pub edge_s: Vec<f64>,
-    /// Edge sections, len = n + 1 (the root edge `j = n/2` is on the left wing at `r = 0`).
+    /// Edge sections, len = n + 1 (the root edge `j = n/2` is on the left wing at `r = 0`;
+    /// [`crate::kinematics`] places it midway between the two wings' root points).
     pub edges: Vec<Section>,
     /// Collocation stations `s_i` [m], len = n.
     pub s: Vec<f64>,
@@ -271,9 +272,13 @@ impl BladeElements {
         let edge_s: Vec<f64> = (0..=n)
             .map(|j| -half * (j as f64 * PI / n as f64).cos())
             .collect();
-        // Exact zero at the root so both wings share the root station.
+        // Exact zero at the root so both wings share the root station, and exactly
+        // antisymmetric stations (s_{n−j} = −s_j) so that the two wings mirror bit for bit.
         let mut edge_s = edge_s;
         edge_s[n / 2] = 0.0;
+        for j in n / 2 + 1..=n {
+            edge_s[j] = -edge_s[n - j];
+        }
         let side_of = |s: f64| if s < 0.0 { Side::Right } else { Side::Left };
         let edges = edge_s
             .iter()

@@ -17,6 +17,12 @@
 //! Velocities are analytic: `Ṙ` by the product rule from the shape-variable rates (Fourier
 //! derivative or the linkage's velocity equations), never finite differences.
 //!
+//! **Root edge.** The two wings meet at the root station s = 0. With feathering, the humerus
+//! rotates the feathered root chord out of the symmetry plane, on opposite sides for the two
+//! wings; the edge points of the lattice (leading edge, quarter chord, trailing edge) at the
+//! root are the midpoint of the two wings' root points (on y = 0 for a symmetric gait). The
+//! elements' own points are never at the root, so the loads do not depend on this choice.
+//!
 //! **Body** (DESIGN.md §2, §8): flies at constant speed U along inertial +x with fixed pitch
 //! attitude (`R_b = R_y(−pitch)`, nose up positive) and an optional heave `z = A sin φ`:
 //! `r_I = p_b + R_b r_B`, `v_I = ṗ_b + R_b ṙ_B`; the air is still, `V_rel = −v_I`.
@@ -550,10 +556,25 @@ impl Kinematics {
         if detail == Detail::Elements {
             return Ok(());
         }
-        for sec in &self.elements.edges {
-            state.edge_leading.push(point(sec, 0.0).0);
-            state.edge_quarter_chord.push(point(sec, 0.25).0);
-            state.edge_trailing.push(point(sec, 1.0).0);
+        // The root edge is shared by both wings. A feathered root chord rotated by the humerus
+        // leaves the symmetry plane (y ≠ 0), on opposite sides for the two wings; the lattice
+        // joins them at the midpoint of their root points (y = 0 for a symmetric gait).
+        let root = n / 2;
+        for (j, sec) in self.elements.edges.iter().enumerate() {
+            let at = |fraction: f64| {
+                if j == root {
+                    let other = Section {
+                        side: Side::Right,
+                        ..*sec
+                    };
+                    (point(sec, fraction).0 + point(&other, fraction).0) * 0.5
+                } else {
+                    point(sec, fraction).0
+                }
+            };
+            state.edge_leading.push(at(0.0));
+            state.edge_quarter_chord.push(at(0.25));
+            state.edge_trailing.push(at(1.0));
         }
         Ok(())
     }

@@ -21,7 +21,7 @@ use crate::aero::{AeroInput, AeroOutputs, AeroParams, LiftingLine, chordwise_air
 use crate::biot_savart::Segments;
 use crate::geometry::{BladeElements, Wing, WingParams};
 use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, V3, WingState};
-use crate::wake::{AgeLimit, BoundLattice, Wake, WakeMode, WakeParams};
+use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
 
 /// Time discretization.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,6 +45,15 @@ pub struct CaseParams {
     pub wake: WakeParams,
     /// Steps at which a full snapshot (wing + wake) is kept for output, ascending.
     pub snapshot_steps: Vec<usize>,
+}
+
+impl CaseParams {
+    /// True if the induced velocity of the wake may be mirrored about y = 0 (see
+    /// [`crate::wake`]): both wings driven the same way (the wing geometry and the body motion
+    /// are always symmetric) and [`Symmetry::Auto`].
+    pub fn uses_mirror_symmetry(&self) -> bool {
+        self.wake.symmetry == Symmetry::Auto && self.gait.left == self.gait.right
+    }
 }
 
 /// Loads and shape at one time step.
@@ -146,6 +155,7 @@ pub fn simulate(
     let mut records = Vec::with_capacity(steps + 1);
     let mut snapshots = Vec::new();
     let mut wake = Wake::new(n + 1);
+    let mirror = case.uses_mirror_symmetry();
     let mut segments = Segments::default();
 
     let mut ws0 = kin.evaluate(0.0)?;
@@ -169,6 +179,7 @@ pub fn simulate(
             &scratch.gamma,
             &wake,
             &case.wake,
+            mirror,
             &mut segments,
         ));
     }
@@ -197,7 +208,7 @@ pub fn simulate(
                 gamma: &scratch.gamma,
             };
             wake.segments(Some(&bound), &mut segments);
-            let u = wake.induced_velocity(&segments, &case.wake, first_free_row);
+            let u = wake.induced_velocity(&segments, &case.wake, first_free_row, mirror);
             check_wake_velocity(&u, &in0, case.body.speed, n + 1, step, t0)?;
             Some(u)
         } else {
@@ -261,6 +272,7 @@ pub fn simulate(
                 &scratch.gamma,
                 &wake,
                 &case.wake,
+                mirror,
                 &mut segments,
             ));
         }
@@ -588,6 +600,7 @@ fn snapshot(
     gamma: &[f64],
     wake: &Wake,
     params: &WakeParams,
+    mirror: bool,
     segments: &mut Segments,
 ) -> Snapshot {
     // Velocities only for a free wake (a prescribed wake does not move; skipping them keeps
@@ -600,7 +613,7 @@ fn snapshot(
             gamma,
         };
         wake.segments(Some(&bound), segments);
-        wake.induced_velocity(segments, params, 0)
+        wake.induced_velocity(segments, params, 0, mirror)
     };
     Snapshot {
         step,

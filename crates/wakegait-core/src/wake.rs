@@ -23,6 +23,15 @@
 //! wake), second-order Adams–Bashforth `x ← x + Δt (3/2 u_n − 1/2 u_{n−1})` (first step of a
 //! point: Euler); `Prescribed`: points stay where they were shed (inertial frame); `Off`: no wake.
 //! Rows older than `max_age` can be frozen (still induce, stop moving) or dropped.
+//!
+//! **Mirror symmetry.** With [`Symmetry::Auto`] and a gait that drives both wings the same way
+//! (the body moves only in its plane of symmetry x–z), the flow is mirror-symmetric about y = 0:
+//! u(x, −y, z) = (u, −v, w)(x, y, z). Column j of a row is the mirror of column n − j (span
+//! stations are symmetric), so the induced velocity is summed at columns 0..=n/2 only (all
+//! segments, both halves, still induce) and mirrored to the others; the centre column gets
+//! v = 0 exactly. This halves the cost of a free wake and is exact for a symmetric case; it also
+//! keeps the wake symmetric, i.e. it suppresses antisymmetric instabilities that round-off would
+//! otherwise seed ([`Symmetry::Off`] evaluates every point).
 //! The wake does not feed back into the loads (DESIGN.md §6: the ULLT downwash is the Fourier
 //! formula of §5).
 
@@ -51,6 +60,16 @@ pub enum AgeLimit {
     Drop { max_age_steps: usize },
 }
 
+/// Use of the left–right mirror symmetry of the flow (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Symmetry {
+    /// Mirror the induced velocity when the case is symmetric (default).
+    #[default]
+    Auto,
+    /// Always evaluate every wake point.
+    Off,
+}
+
 /// Wake parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WakeParams {
@@ -60,6 +79,8 @@ pub struct WakeParams {
     /// Direct or tree summation of the Biot–Savart sums (default: automatic).
     pub summation: Summation,
     pub age_limit: Option<AgeLimit>,
+    /// Whether a symmetric case evaluates only one half of the wake (default: auto).
+    pub symmetry: Symmetry,
 }
 
 impl Default for WakeParams {
@@ -69,6 +90,7 @@ impl Default for WakeParams {
             core: CoreModel::LambOseen { radius: 0.01 },
             summation: Summation::default(),
             age_limit: None,
+            symmetry: Symmetry::Auto,
         }
     }
 }
@@ -195,19 +217,43 @@ impl Wake {
     }
 
     /// Induced velocity of `segments` at the points of rows `first_row..` [m/s] (row-major).
+    /// With `mirror`, the lattice must be mirror-symmetric about y = 0 (column j ↔ n − j): the
+    /// sum runs over columns 0..=n/2 and the rest is mirrored (see the module docs).
     pub fn induced_velocity(
         &self,
         segments: &Segments,
         params: &WakeParams,
         first_row: usize,
+        mirror: bool,
     ) -> Vec<V3> {
+        let first = first_row.min(self.rows()) * self.columns;
+        let cols = self.columns;
+        // Columns summed per row: all, or the half with the centre column.
+        let summed = if mirror { cols / 2 + 1 } else { cols };
         let mut targets = Points::default();
-        for p in &self.points[first_row.min(self.rows()) * self.columns..] {
-            targets.push([p.x, p.y, p.z]);
+        for row in self.points[first..].chunks_exact(cols) {
+            for p in &row[..summed] {
+                targets.push([p.x, p.y, p.z]);
+            }
         }
         let mut out = vec![[0.0; 3]; targets.len()];
         induced_velocity_summed(segments, &targets, params.core, &params.summation, &mut out);
-        out.into_iter().map(|u| V3::new(u[0], u[1], u[2])).collect()
+        if !mirror {
+            return out.into_iter().map(|u| V3::new(u[0], u[1], u[2])).collect();
+        }
+        let mut u = Vec::with_capacity(self.points.len() - first);
+        for half in out.chunks_exact(summed) {
+            for j in 0..cols {
+                let (v, sign) = if j < summed {
+                    (half[j], 1.0)
+                } else {
+                    (half[cols - 1 - j], -1.0)
+                };
+                let vy = if 2 * j + 1 == cols { 0.0 } else { sign * v[1] };
+                u.push(V3::new(v[0], vy, v[2]));
+            }
+        }
+        u
     }
 
     /// Moves the points of rows `first_row..` by one Adams–Bashforth step with velocities `u`

@@ -266,3 +266,63 @@ fn frozen_rows_stop_moving_and_dropped_rows_disappear() {
         "rows older than 12 steps are dropped"
     );
 }
+
+#[test]
+fn mirror_symmetry_gives_the_full_evaluation_and_a_mirrored_wake() {
+    use wakegait_core::wake::Symmetry;
+    // The three-axes armwing (sweep, pitch and fold) with its free wake: mirroring the induced
+    // velocity of columns 0..=n/2 must reproduce the full evaluation. The full evaluation is
+    // symmetric only up to round-off, and the free lattice wake amplifies that asymmetry
+    // (measured max |y_j + y_{n−j}| of the full run: 2e-16 m after 8 steps, 3e-14 after 16,
+    // 4e-12 after 24, 7e-10 after 32, 4e-4 after 48 — the grid-scale instability of the
+    // vortex sheet, README "Free-wake tangling"), so the comparison is made after 16 steps with
+    // a tolerance of 1e-12 m (40× the measured asymmetry).
+    let mut c = common::paper_case(
+        Morphing::ThreeAxes(wakegait_core::kinematics::presets::three_axes()),
+        Planform::Armwing {
+            proximal_chord: 0.17,
+            distal_sweep: 20f64.to_radians(),
+        },
+        12,
+        24,
+        2,
+    );
+    c.solver.steps = 16;
+    c.wake.mode = WakeMode::Free;
+    assert!(c.uses_mirror_symmetry());
+    let mirrored = simulate(&c, &mut |_| {}).unwrap();
+    c.wake.symmetry = Symmetry::Off;
+    assert!(!c.uses_mirror_symmetry());
+    let full = simulate(&c, &mut |_| {}).unwrap();
+    let mut worst = 0.0f64;
+    for (p, q) in mirrored
+        .final_wake
+        .points
+        .iter()
+        .zip(&full.final_wake.points)
+    {
+        worst = worst.max((p - q).norm());
+    }
+    assert!(worst < 1e-12, "mirrored vs full wake: {worst:e} m");
+    // The mirrored wake is symmetric: column j is the image of column n − j.
+    let w = &mirrored.final_wake;
+    let n = w.columns - 1;
+    for k in 0..w.rows() {
+        let row = w.row(k);
+        for j in 0..=n {
+            let (a, b) = (row[j], row[n - j]);
+            assert!(
+                (a.x - b.x).abs() < 1e-12 && (a.y + b.y).abs() < 1e-12 && (a.z - b.z).abs() < 1e-12,
+                "row {k} col {j}: {a:?} vs {b:?}"
+            );
+        }
+    }
+    // A gait that drives the wings differently is never mirrored.
+    let mut asym = c.clone();
+    asym.wake.symmetry = Symmetry::Auto;
+    asym.gait.left = Morphing::Rigid {
+        flap: FourierSeries::sine(30f64.to_radians()),
+        pitch: FourierSeries::constant(0.0),
+    };
+    assert!(!asym.uses_mirror_symmetry());
+}

@@ -19,7 +19,7 @@ use wakegait_core::kinematics::{
 use wakegait_core::linkage::LinkageParams;
 use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
-use wakegait_core::wake::{AgeLimit, WakeMode, WakeParams};
+use wakegait_core::wake::{AgeLimit, Symmetry, WakeMode, WakeParams};
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.
 pub const DEFAULT_CASE_TOML: &str = include_str!("default_case.toml");
@@ -153,6 +153,13 @@ pub enum RawCoreModel {
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
+pub enum RawSymmetry {
+    Auto,
+    Off,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
 pub enum RawAgeAction {
     Freeze,
     Drop,
@@ -171,6 +178,9 @@ pub struct RawWake {
     pub tree_tolerance: Option<f64>,
     /// Biot–Savart summation: "auto" (default), "direct" or "tree".
     pub summation: Option<RawSummation>,
+    /// Mirror symmetry of the free wake: "auto" (default, used when both wings have the same
+    /// gait) or "off".
+    pub symmetry: Option<RawSymmetry>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -831,6 +841,10 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         core,
         age_limit,
         summation,
+        symmetry: match wk.symmetry.unwrap_or(RawSymmetry::Auto) {
+            RawSymmetry::Auto => Symmetry::Auto,
+            RawSymmetry::Off => Symmetry::Off,
+        },
     };
 
     let out = raw.output.clone().unwrap_or_default();
