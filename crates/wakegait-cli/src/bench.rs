@@ -4,8 +4,8 @@
 //! Rows: Biot–Savart kernel throughput (1 thread and all threads, Lamb–Oseen, f64), treecode
 //! against direct summation on a flapping-wake sheet at growing size (time, speed-up, error),
 //! one gait cycle of the ULLT without wake at 20/40/80 elements, the free-wake rigid flapping case
-//! (`examples/rigid-flapping.toml`), a free-wake paper-case run and one design-sized evaluation
-//! with a prescribed and a free wake.
+//! (`examples/rigid-flapping.toml`), the free-wake paper case (all points; mirror symmetry; a
+//! row every 2 steps; frozen old wake) and one design-sized evaluation with a prescribed wake.
 
 use std::time::Instant;
 
@@ -38,8 +38,19 @@ fn row(name: &str, size: &str, value: String) {
 const RIGID_FLAPPING: &str = include_str!("../../../examples/rigid-flapping.toml");
 
 fn paper_case(elements: usize, steps: usize, cycles: usize, wake: &str) -> String {
+    paper_case_with(elements, steps, cycles, wake, "")
+}
+
+/// The paper case with extra `[wake]` lines.
+fn paper_case_with(
+    elements: usize,
+    steps: usize,
+    cycles: usize,
+    wake: &str,
+    extra: &str,
+) -> String {
     format!(
-        "name = \"b\"\n[wing]\nplanform = \"armwing\"\nproximal_chord = 0.17\ndistal_sweep_deg = 20.0\n[gait]\nmorphing = \"three-axes\"\n[solver]\nelements = {elements}\nsteps_per_cycle = {steps}\ncycles = {cycles}\n[wake]\nmode = \"{wake}\"\n[output]\nvtk = false\nfigures = false\n"
+        "name = \"b\"\n[wing]\nplanform = \"armwing\"\nproximal_chord = 0.17\ndistal_sweep_deg = 20.0\n[gait]\nmorphing = \"three-axes\"\n[solver]\nelements = {elements}\nsteps_per_cycle = {steps}\ncycles = {cycles}\n[wake]\nmode = \"{wake}\"\n{extra}[output]\nvtk = false\nfigures = false\n"
     )
 }
 
@@ -153,11 +164,24 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         format!("{:.1} ms", t * 1e3),
     );
     let cycles = if quick { 1 } else { 3 };
-    let (t, _) = time_case(&paper_case(40, 100, cycles, "free"), 1)?;
-    row(
-        "free-wake paper case",
-        &format!("40 elements, 100 steps/cycle, {cycles} cycles"),
-        format!("{:.2} s", t),
-    );
+    for (label, extra) in [
+        ("every point, a row every step", "symmetry = \"off\"\n"),
+        ("mirror symmetry, a row every step", ""),
+        (
+            "mirror symmetry, a row every 2 steps (default run)",
+            "shed_every_steps = 2\n",
+        ),
+        (
+            "mirror symmetry, a row every 2 steps, frozen after 1 cycle",
+            "shed_every_steps = 2\nmax_age_cycles = 1.0\n",
+        ),
+    ] {
+        let (t, _) = time_case(&paper_case_with(40, 100, cycles, "free", extra), 1)?;
+        row(
+            &format!("free-wake paper case, {label}"),
+            &format!("40 elements, 100 steps/cycle, {cycles} cycles"),
+            format!("{:.2} s", t),
+        );
+    }
     Ok(())
 }

@@ -114,6 +114,25 @@ fn out_of_range_values_name_the_field_value_and_range() {
         "[wake]\ncore_radius = -0.01\n",
         &["wake.core_radius"],
     );
+    assert_input_error(
+        "shed-divisor",
+        "[wake]\nshed_every_steps = 3\n",
+        &[
+            "wake.shed_every_steps",
+            "3",
+            "divisor of the 100 steps per cycle",
+        ],
+    );
+    assert_input_error(
+        "shed-zero",
+        "[wake]\nshed_every_steps = 0\n",
+        &["wake.shed_every_steps", "0", "1 <="],
+    );
+    assert_input_error(
+        "symmetry",
+        "[wake]\nsymmetry = \"mirror\"\n",
+        &["mirror", "auto", "off"],
+    );
     assert_input_error("nan", "[flight]\nspeed = nan\n", &["flight.speed", "NaN"]);
     assert_input_error("case-name", "[[case]]\nwing = { span = 0.3 }\n", &["name"]);
     assert_input_error(

@@ -192,28 +192,38 @@ pub fn simulate(
     let mut in_third = AeroInput::default();
     let mut in_two_thirds = AeroInput::default();
     let mut rk = Rk4Scratch::new(xi.len());
+    let k = case.wake.shed_interval.max(1);
+    let mut wake_velocity: Option<(Vec<V3>, usize)> = None;
     for step in 1..=steps {
         let t0 = (step - 1) as f64 * dt;
-        // 1. Wake velocity from the lattice at t0 (before the wing moves).
-        // Rows older than a freeze age neither move nor need a velocity (they still induce).
-        let frozen_before = match case.wake.age_limit {
-            Some(AgeLimit::Freeze { max_age_steps }) => (step - 1).saturating_sub(max_age_steps),
-            _ => 0,
-        };
-        let first_free_row = wake.first_row_shed_at_or_after(frozen_before);
-        let wake_velocity = if case.wake.mode == WakeMode::Free && wake.rows() > 0 {
-            ll.outputs(&xi, &in0, &mut scratch);
-            let bound = BoundLattice {
-                quarter_chord: &ws0.edge_quarter_chord,
-                gamma: &scratch.gamma,
+        // 1. Wake velocity from the lattice at t0 (before the wing moves), at the start of each
+        //    wake step (k = shed_interval aero steps; t0 is then the time of the newest row).
+        //    Rows older than a freeze age neither move nor need a velocity (they still induce).
+        if (step - 1).is_multiple_of(k) && case.wake.mode == WakeMode::Free && wake.rows() > 0 {
+            let frozen_before = match case.wake.age_limit {
+                Some(AgeLimit::Freeze { max_age_steps }) => {
+                    (step - 1).saturating_sub(max_age_steps)
+                }
+                _ => 0,
             };
-            wake.segments(Some(&bound), &mut segments);
-            let u = wake.induced_velocity(&segments, &case.wake, first_free_row, mirror);
+            let first_free_row = wake.first_row_shed_at_or_after(frozen_before);
+            // A snapshot taken at the end of the previous step holds the same lattice's
+            // velocities at every point: reuse them.
+            let u = match snapshots.last() {
+                Some(s) if s.step == step - 1 && first_free_row == 0 => s.wake_velocity.clone(),
+                _ => {
+                    ll.outputs(&xi, &in0, &mut scratch);
+                    let bound = BoundLattice {
+                        quarter_chord: &ws0.edge_quarter_chord,
+                        gamma: &scratch.gamma,
+                    };
+                    wake.segments(Some(&bound), &mut segments);
+                    wake.induced_velocity(&segments, &case.wake, first_free_row, mirror)
+                }
+            };
             check_wake_velocity(&u, &in0, case.body.speed, n + 1, step, t0)?;
-            Some(u)
-        } else {
-            None
-        };
+            wake_velocity = Some((u, first_free_row));
+        }
 
         // 2. RK4 on ξ, in `substeps` equal sub-steps of the output step. With one sub-step the
         //    inputs come from the kinematics at t0, t0 + Δt/2, t1; with several, from the cubic
@@ -247,10 +257,10 @@ pub fn simulate(
         check_circulation(&scratch.gamma, &in1, &ll, step, t0 + dt)?;
         records.push(record(step, &kin, &ws1, &ll, &scratch, &in1, dt)?);
 
-        // 4. Wake motion and shedding.
-        if case.wake.mode != WakeMode::Off {
-            if let Some(u) = &wake_velocity {
-                wake.advance(u, dt, first_free_row);
+        // 4. Wake motion (one wake step Δt_w = k Δt) and shedding, every k-th step.
+        if case.wake.mode != WakeMode::Off && step.is_multiple_of(k) {
+            if let Some((u, first_free_row)) = wake_velocity.take() {
+                wake.advance(&u, k as f64 * dt, first_free_row);
             }
             wake.shed(step, &ws1.edge_trailing, &scratch.gamma);
             if let Some(AgeLimit::Drop { max_age_steps }) = case.wake.age_limit {

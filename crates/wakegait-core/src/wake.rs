@@ -24,6 +24,16 @@
 //! point: Euler); `Prescribed`: points stay where they were shed (inertial frame); `Off`: no wake.
 //! Rows older than `max_age` can be frozen (still induce, stop moving) or dropped.
 //!
+//! **Wake time step.** The wake does not feed back into the loads, so its time resolution is
+//! its own: with `shed_interval = k` a row is shed every k-th aero step (carrying Γ(t) of
+//! that step) and a free wake is advanced by AB2 with Δt_w = k Δt, from velocities evaluated at
+//! the previous shedding time. Between sheds the bound ring reaches back from the quarter
+//! chord to the newest row (the TE has moved on by < k Δt); Kelvin's theorem holds as before.
+//! Rows are U k Δt apart: the sheet stays smooth while that spacing is at most about the core
+//! radius. The cost of a free wake falls like k⁻³ (k× fewer targets, sources and
+//! evaluations). The same option as `DTfvw` of OpenFAST's free vortex wake module (Shaler
+//! et al. 2020, NREL/TP-5000-75959).
+//!
 //! **Mirror symmetry.** With [`Symmetry::Auto`] and a gait that drives both wings the same way
 //! (the body moves only in its plane of symmetry x–z), the flow is mirror-symmetric about y = 0:
 //! u(x, −y, z) = (u, −v, w)(x, y, z). Column j of a row is the mirror of column n − j (span
@@ -81,6 +91,9 @@ pub struct WakeParams {
     pub age_limit: Option<AgeLimit>,
     /// Whether a symmetric case evaluates only one half of the wake (default: auto).
     pub symmetry: Symmetry,
+    /// Wake time step in aero steps, k ≥ 1 (default 1): a row is shed and the wake advanced
+    /// by Δt_w = k Δt every k-th step (see the module docs).
+    pub shed_interval: usize,
 }
 
 impl Default for WakeParams {
@@ -91,6 +104,7 @@ impl Default for WakeParams {
             summation: Summation::default(),
             age_limit: None,
             symmetry: Symmetry::Auto,
+            shed_interval: 1,
         }
     }
 }
@@ -289,11 +303,16 @@ pub struct WakeStructure {
 }
 
 impl WakeStructure {
-    /// Extracts W from the wake at the end of a run with `steps_per_cycle` rows per cycle.
+    /// Extracts W from the wake at the end of a run: the rows shed during the last
+    /// `steps_per_cycle` steps (one cycle; every row with a wake time step of one step).
     pub fn from_wake(wake: &Wake, body_position: &V3, steps_per_cycle: usize) -> Self {
         let total = wake.rows();
-        let rows = steps_per_cycle.min(total);
-        let first = total - rows;
+        let last = wake.shed_step.last().copied().unwrap_or(0);
+        let first = wake
+            .shed_step
+            .partition_point(|&s| s + steps_per_cycle <= last)
+            .min(total);
+        let rows = total - first;
         let n = wake.columns.saturating_sub(1);
         let mut points = Vec::with_capacity(rows * wake.columns);
         let mut gamma = Vec::with_capacity(rows * wake.columns);

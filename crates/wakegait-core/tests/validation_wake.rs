@@ -326,3 +326,90 @@ fn mirror_symmetry_gives_the_full_evaluation_and_a_mirrored_wake() {
     };
     assert!(!asym.uses_mirror_symmetry());
 }
+
+#[test]
+fn snapshots_reuse_their_velocities_without_changing_the_wake() {
+    // A snapshot's wake velocities are reused by the next wake step: the wake must be
+    // bitwise the one of a run without snapshots.
+    let mut c = flapping_case(WakeMode::Free);
+    let plain = simulate(&c, &mut |_| {}).unwrap();
+    c.snapshot_steps = (0..=c.solver.steps).collect();
+    let snap = simulate(&c, &mut |_| {}).unwrap();
+    assert_eq!(plain.final_wake.points, snap.final_wake.points);
+    assert_eq!(snap.snapshots.len(), c.solver.steps + 1);
+}
+
+#[test]
+fn a_coarser_wake_time_step_sheds_every_kth_row_of_the_fine_wake() {
+    // Prescribed: the wake with shed_interval = 3 is exactly the rows of the every-step wake
+    // shed at steps 0, 3, 6, … (same trailing-edge points, same Γ), so W has a third of the rows.
+    let fine = simulate(&flapping_case(WakeMode::Prescribed), &mut |_| {}).unwrap();
+    let mut c = flapping_case(WakeMode::Prescribed);
+    c.wake.shed_interval = 3;
+    let coarse = simulate(&c, &mut |_| {}).unwrap();
+    let (f, w) = (&fine.final_wake, &coarse.final_wake);
+    assert_eq!(w.rows(), c.solver.steps / 3 + 1);
+    for r in 0..w.rows() {
+        assert_eq!(w.shed_step[r], 3 * r);
+        assert_eq!(w.row(r), f.row(3 * r));
+        assert_eq!(w.row_circulation(r), f.row_circulation(3 * r));
+    }
+    let spc = 24;
+    let structure = |r: &wakegait_core::simulation::SimulationResult| {
+        wakegait_core::wake::WakeStructure::from_wake(
+            &r.final_wake,
+            &r.final_wing.body_position,
+            spc,
+        )
+    };
+    assert_eq!(structure(&fine).rows, spc);
+    assert_eq!(structure(&coarse).rows, spc / 3);
+}
+
+#[test]
+fn free_wake_converges_with_the_wake_time_step() {
+    // The three-axes armwing, 20 elements, one cycle at 80 aero steps, with a core radius of
+    // 0.04 m (≈ 0.27 c̄): rows of the free wake younger than half a cycle, shed at the same
+    // steps, compared with the wake of Δt_w = Δt. Measured max differences: Δt_w = 2Δt 5.8 mm,
+    // 4Δt 17 mm (ratio 3: first order, set by the Euler first step of each new point).
+    // Asserted: the error falls by at least 2 per halving and stays below 8 mm (r_c/5). With
+    // the 0.01 m core of DESIGN.md the same comparison does not settle (README, "Free-wake
+    // tangling").
+    let case = |k: usize| {
+        let mut c = common::paper_case(
+            Morphing::ThreeAxes(wakegait_core::kinematics::presets::three_axes()),
+            Planform::Armwing {
+                proximal_chord: 0.17,
+                distal_sweep: 20f64.to_radians(),
+            },
+            20,
+            80,
+            1,
+        );
+        c.wake.mode = WakeMode::Free;
+        c.wake.core = CoreModel::LambOseen { radius: 0.04 };
+        c.wake.shed_interval = k;
+        simulate(&c, &mut |_| {}).unwrap().final_wake
+    };
+    let reference = case(1);
+    let error = |k: usize| {
+        let w = case(k);
+        let mut worst = 0.0f64;
+        for r in 0..w.rows() {
+            if w.shed_step[r] < 40 {
+                continue;
+            }
+            let fine = reference.row(w.shed_step[r]);
+            for (p, q) in w.row(r).iter().zip(fine) {
+                worst = worst.max((p - q).norm());
+            }
+        }
+        worst
+    };
+    let (e2, e4) = (error(2), error(4));
+    assert!(e2 < 8e-3, "Δt_w = 2Δt: {e2} m");
+    assert!(
+        e2 < 0.5 * e4,
+        "no convergence: {e2} m (2Δt) vs {e4} m (4Δt)"
+    );
+}

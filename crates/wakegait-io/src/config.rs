@@ -181,6 +181,8 @@ pub struct RawWake {
     /// Mirror symmetry of the free wake: "auto" (default, used when both wings have the same
     /// gait) or "off".
     pub symmetry: Option<RawSymmetry>,
+    /// Wake time step in aero steps: a row is shed (and the wake advanced) every k steps.
+    pub shed_every_steps: Option<i64>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -836,7 +838,23 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         RawSummation::Direct => Summation::Direct,
         RawSummation::Tree => Summation::Treecode(tree),
     };
+    let shed_interval = check_int(
+        ctx,
+        "wake.shed_every_steps",
+        wk.shed_every_steps.unwrap_or(1),
+        1,
+        steps_per_cycle.max(1) as i64,
+    )?;
+    if !steps_per_cycle.is_multiple_of(shed_interval) {
+        return Err(ConfigError::invalid(
+            ctx,
+            "wake.shed_every_steps",
+            shed_interval,
+            format!("a divisor of the {steps_per_cycle} steps per cycle"),
+        ));
+    }
     let wake = WakeParams {
+        shed_interval,
         mode,
         core,
         age_limit,
