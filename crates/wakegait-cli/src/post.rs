@@ -469,11 +469,8 @@ pub fn wake_structure_figure(
     let tip: Vec<[f64; 3]> = (0..r.final_wake.rows())
         .map(|k| arr(&r.final_wake.row(k)[r.final_wake.columns - 1]))
         .collect();
-    let mut views = vec![];
-    for (az, el, name) in [
-        (-130.0, 25.0, "oblique view"),
-        (-90.0, 0.0, "side view (from the right)"),
-    ] {
+    // The two views render in parallel (each is a serial software rasterization).
+    let view = |(az, el, name): (f64, f64, &str)| -> Result<Vec<u8>, Failure> {
         let mut scene = Scene {
             width: 1000,
             height: 700,
@@ -518,8 +515,13 @@ pub fn wake_structure_figure(
                 ..scene.camera
             };
         }
-        views.push(render_scene(&scene).map_err(|e| Failure::Run(format!("wake view: {e}")))?);
-    }
+        render_scene(&scene).map_err(|e| Failure::Run(format!("wake view: {e}")))
+    };
+    let (oblique, side) = rayon::join(
+        || view((-130.0, 25.0, "oblique view")),
+        || view((-90.0, 0.0, "side view (from the right)")),
+    );
+    let views = [oblique?, side?];
     png(
         &figs.join("wake_structure.png"),
         compose_grid(

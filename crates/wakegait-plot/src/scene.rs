@@ -451,9 +451,31 @@ impl Raster {
         let y1 = (v0.y.max(v1.y).max(v2.y).ceil().max(0.0) as usize).min(self.h);
         let (o0, o1, o2) = (owns(&v1, &v2), owns(&v2, &v0), owns(&v0, &v1));
         let sign = if flip { -1.0 } else { 1.0 };
+        let edges = [(&v1, &v2), (&v2, &v0), (&v0, &v1)];
         for py in y0..y1 {
-            for px in x0..x1 {
-                let p = [px as f64 + 0.5, py as f64 + 0.5];
+            // Span of the scanline inside all three half-planes (each edge function is linear
+            // in x), widened by a pixel against round-off: the exact tests below decide, so
+            // only pixels that certainly fail are skipped (long slivers stay cheap).
+            let yc = py as f64 + 0.5;
+            let (mut lo, mut hi) = (x0 as f64, x1 as f64);
+            for (a, b) in edges {
+                let slope = -(b.y - a.y);
+                let at0 = (b.x - a.x) * (yc - a.y) + (b.y - a.y) * a.x;
+                if slope > 0.0 {
+                    lo = lo.max(-at0 / slope);
+                } else if slope < 0.0 {
+                    hi = hi.min(-at0 / slope);
+                } else if at0 < 0.0 {
+                    hi = lo - 1.0;
+                }
+            }
+            if !(hi >= lo) {
+                continue;
+            }
+            let xa = ((lo - 1.5).floor().max(x0 as f64) as usize).max(x0);
+            let xb = ((hi + 1.5).ceil().max(0.0) as usize).min(x1);
+            for px in xa..xb {
+                let p = [px as f64 + 0.5, yc];
                 let w0 = edge(&v1, &v2, p);
                 let w1 = edge(&v2, &v0, p);
                 let w2 = edge(&v0, &v1, p);
