@@ -39,6 +39,7 @@ use crate::axes::{
 use crate::canvas::{Canvas, HAlign, Rgb, Stroke, TextSpec, VAlign};
 use crate::colormap::Colormap;
 use crate::error::{PlotError, check_size};
+use rayon::prelude::*;
 
 /// A 3-D scene to render.
 #[derive(Debug, Clone)]
@@ -405,14 +406,36 @@ enum Paint {
     Scalar { min: f64, max: f64, cmap: Colormap },
 }
 
-/// The supersampled colour and depth buffers.
-struct Raster {
+/// One horizontal band (rows `y_begin..y_end`) of the supersampled colour and depth buffers.
+struct Raster<'a> {
     w: usize,
-    h: usize,
-    rgb: Vec<u8>,
-    depth: Vec<f32>,
+    y_begin: usize,
+    y_end: usize,
+    rgb: &'a mut [u8],
+    depth: &'a mut [f32],
     ortho: bool,
 }
+
+/// One drawing operation in screen space, replayed in order on every band.
+enum Cmd {
+    Triangle {
+        v: [ScreenVert; 3],
+        paint: Paint,
+        flip: bool,
+        opacity: f64,
+    },
+    Capsule {
+        a: (f64, f64, f64),
+        b: (f64, f64, f64),
+        r: f64,
+        color: Rgb,
+        bias: f64,
+    },
+}
+
+/// Rows per band of the parallel rasterization. Every pixel sees the same operations in the
+/// same order whatever the banding, so the image does not depend on it (or on threads).
+const BAND_ROWS: usize = 64;
 
 fn edge(a: &ScreenVert, b: &ScreenVert, p: [f64; 2]) -> f64 {
     (b.x - a.x) * (p[1] - a.y) - (b.y - a.y) * (p[0] - a.x)
@@ -425,7 +448,7 @@ fn owns(a: &ScreenVert, b: &ScreenVert) -> bool {
     dy > 0.0 || (dy == 0.0 && dx < 0.0)
 }
 
-impl Raster {
+impl Raster<'_> {
     /// Scan-converts one triangle. `flip` negates the normals (back face of a two-sided
     /// mesh); `opacity < 1` blends without writing depth.
     fn triangle(
@@ -446,9 +469,9 @@ impl Raster {
             area = -area;
         }
         let x0 = v0.x.min(v1.x).min(v2.x).floor().max(0.0) as usize;
-        let y0 = v0.y.min(v1.y).min(v2.y).floor().max(0.0) as usize;
+        let y0 = (v0.y.min(v1.y).min(v2.y).floor().max(0.0) as usize).max(self.y_begin);
         let x1 = (v0.x.max(v1.x).max(v2.x).ceil().max(0.0) as usize).min(self.w);
-        let y1 = (v0.y.max(v1.y).max(v2.y).ceil().max(0.0) as usize).min(self.h);
+        let y1 = (v0.y.max(v1.y).max(v2.y).ceil().max(0.0) as usize).min(self.y_end);
         let (o0, o1, o2) = (owns(&v1, &v2), owns(&v2, &v0), owns(&v0, &v1));
         let sign = if flip { -1.0 } else { 1.0 };
         let edges = [(&v1, &v2), (&v2, &v0), (&v0, &v1)];
@@ -493,7 +516,7 @@ impl Raster {
                     let sq = q[0] + q[1] + q[2];
                     (1.0 / sq, [q[0] / sq, q[1] / sq, q[2] / sq])
                 };
-                let k = py * self.w + px;
+                let k = (py - self.y_begin) * self.w + px;
                 if z as f32 >= self.depth[k] {
                     continue;
                 }
@@ -528,9 +551,9 @@ impl Raster {
     /// A depth-tested screen-space capsule from `a` to `b` of radius `r` [internal px].
     fn capsule(&mut self, a: (f64, f64, f64), b: (f64, f64, f64), r: f64, color: Rgb, bias: f64) {
         let x0 = (a.0.min(b.0) - r).floor().max(0.0) as usize;
-        let y0 = (a.1.min(b.1) - r).floor().max(0.0) as usize;
+        let y0 = ((a.1.min(b.1) - r).floor().max(0.0) as usize).max(self.y_begin);
         let x1 = ((a.0.max(b.0) + r).ceil().max(0.0) as usize).min(self.w);
-        let y1 = ((a.1.max(b.1) + r).ceil().max(0.0) as usize).min(self.h);
+        let y1 = ((a.1.max(b.1) + r).ceil().max(0.0) as usize).min(self.y_end);
         let (dx, dy) = (b.0 - a.0, b.1 - a.1);
         let len2 = dx * dx + dy * dy;
         for py in y0..y1 {
@@ -550,7 +573,7 @@ impl Raster {
                 } else {
                     1.0 / ((1.0 - t) / a.2 + t / b.2)
                 } - bias;
-                let k = py * self.w + px;
+                let k = (py - self.y_begin) * self.w + px;
                 if (z as f32) < self.depth[k] {
                     self.depth[k] = z as f32;
                     self.rgb[3 * k..3 * k + 3].copy_from_slice(&color);
@@ -591,13 +614,7 @@ pub fn render_scene(scene: &Scene) -> Result<Vec<u8>, PlotError> {
     let (iw, ih) = (scene.width as usize * ss, scene.height as usize * ss);
     let view = View::new(&scene.camera, viewport.map(|v| v * ssf));
     let light = Light::new(&view);
-    let mut r = Raster {
-        w: iw,
-        h: ih,
-        rgb: vec![255; 3 * iw * ih],
-        depth: vec![f32::INFINITY; iw * ih],
-        ortho: view.ortho,
-    };
+    let mut cmds: Vec<Cmd> = Vec::new();
     let mut translucent: Vec<(f64, usize, usize)> = Vec::new();
     for (mi, m) in scene.meshes.iter().enumerate() {
         let normals = vertex_normals(m);
@@ -607,7 +624,7 @@ pub fn render_scene(scene: &Scene) -> Result<Vec<u8>, PlotError> {
                 translucent.push(((c[0] + c[1] + c[2]) / 3.0, mi, ti));
                 continue;
             }
-            draw_triangle(&mut r, &view, &light, m, &normals, ti);
+            draw_triangle(&mut cmds, &view, m, &normals, ti);
         }
     }
     let bias = 2e-3 * scene.camera.distance;
@@ -616,13 +633,13 @@ pub fn render_scene(scene: &Scene) -> Result<Vec<u8>, PlotError> {
         for seg in pl.points.windows(2) {
             if let Some((a, b)) = clip_segment(&view, view.to_cam(seg[0]), view.to_cam(seg[1])) {
                 let (pa, pb) = (view.project(a), view.project(b));
-                r.capsule(
-                    (pa[0], pa[1], a[2]),
-                    (pb[0], pb[1], b[2]),
-                    rad,
-                    pl.color,
+                cmds.push(Cmd::Capsule {
+                    a: (pa[0], pa[1], a[2]),
+                    b: (pb[0], pb[1], b[2]),
+                    r: rad,
+                    color: pl.color,
                     bias,
-                );
+                });
             }
         }
     }
@@ -631,8 +648,42 @@ pub fn render_scene(scene: &Scene) -> Result<Vec<u8>, PlotError> {
     for &(_, mi, ti) in &translucent {
         let m = &scene.meshes[mi];
         let normals = cache[mi].get_or_insert_with(|| vertex_normals(m));
-        draw_triangle(&mut r, &view, &light, m, normals, ti);
+        draw_triangle(&mut cmds, &view, m, normals, ti);
     }
+    // Replay the operations on horizontal bands in parallel.
+    let mut rgb = vec![255u8; 3 * iw * ih];
+    let mut depth = vec![f32::INFINITY; iw * ih];
+    rgb.par_chunks_mut(3 * iw * BAND_ROWS)
+        .zip(depth.par_chunks_mut(iw * BAND_ROWS))
+        .enumerate()
+        .for_each(|(band, (rgb, depth))| {
+            let y_begin = band * BAND_ROWS;
+            let mut r = Raster {
+                w: iw,
+                y_begin,
+                y_end: (y_begin + BAND_ROWS).min(ih),
+                rgb,
+                depth,
+                ortho: view.ortho,
+            };
+            for c in &cmds {
+                match *c {
+                    Cmd::Triangle {
+                        v,
+                        paint,
+                        flip,
+                        opacity,
+                    } => r.triangle(v, paint, &light, flip, opacity),
+                    Cmd::Capsule {
+                        a,
+                        b,
+                        r: rad,
+                        color,
+                        bias,
+                    } => r.capsule(a, b, rad, color, bias),
+                }
+            }
+        });
 
     // Downsample into the output canvas.
     let mut c = Canvas::new(scene.width as usize, scene.height as usize);
@@ -644,15 +695,15 @@ pub fn render_scene(scene: &Scene) -> Result<Vec<u8>, PlotError> {
                 let row = (j * ss + dj) * iw;
                 for di in 0..ss {
                     let k = 3 * (row + i * ss + di);
-                    acc[0] += f64::from(r.rgb[k]);
-                    acc[1] += f64::from(r.rgb[k + 1]);
-                    acc[2] += f64::from(r.rgb[k + 2]);
+                    acc[0] += f64::from(rgb[k]);
+                    acc[1] += f64::from(rgb[k + 1]);
+                    acc[2] += f64::from(rgb[k + 2]);
                 }
             }
             c.put(i, j, acc.map(|a| (a * inv).round() as u8));
         }
     }
-    drop(r);
+    drop((rgb, depth));
 
     // 2-D furniture.
     if !scene.title.is_empty() {
@@ -730,14 +781,7 @@ fn layout(scene: &Scene, th: &Theme) -> Result<SceneLayout, PlotError> {
 }
 
 /// Projects, clips and rasterizes triangle `ti` of mesh `m`.
-fn draw_triangle(
-    r: &mut Raster,
-    view: &View,
-    light: &Light,
-    m: &SceneMesh,
-    normals: &[V3],
-    ti: usize,
-) {
+fn draw_triangle(cmds: &mut Vec<Cmd>, view: &View, m: &SceneMesh, normals: &[V3], ti: usize) {
     let t = m.triangles[ti];
     let p = t.map(|i| m.vertices[i as usize]);
     let face = cross(sub(p[1], p[0]), sub(p[2], p[0]));
@@ -796,7 +840,12 @@ fn draw_triangle(
         })
         .collect();
     for k in 1..sv.len() - 1 {
-        r.triangle([sv[0], sv[k], sv[k + 1]], paint, light, !front, m.opacity);
+        cmds.push(Cmd::Triangle {
+            v: [sv[0], sv[k], sv[k + 1]],
+            paint,
+            flip: !front,
+            opacity: m.opacity,
+        });
     }
 }
 
