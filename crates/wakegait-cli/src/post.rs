@@ -485,7 +485,7 @@ pub fn wake_structure_figure(
                         max: range,
                         colormap: Colormap::RdBu,
                     },
-                    opacity: 0.9,
+                    opacity: 1.0,
                     ..Default::default()
                 },
                 SceneMesh {
