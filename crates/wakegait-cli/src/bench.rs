@@ -1,7 +1,7 @@
 //! `wakegait bench`: wall-clock timings of the hot paths, printed as a Markdown table. Numbers
 //! on a shared 2-core machine are indicative; each entry is the best of several repetitions.
 //!
-//! Rows: Biot–Savart kernel throughput (1 thread and all threads, Lamb–Oseen, f64), treecode
+//! Rows: Biot–Savart kernel throughput (1 thread and all threads, Lamb–Oseen, f64 and f32), treecode
 //! against direct summation on a flapping-wake sheet at growing size (time, speed-up, error),
 //! one gait cycle of the ULLT without wake at 20/40/80 elements, the free-wake rigid flapping case
 //! (`examples/rigid-flapping.toml`), the free-wake paper case (all points; mirror symmetry; a
@@ -10,6 +10,7 @@
 use std::time::Instant;
 
 use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity, kernel_throughput_case};
+use wakegait_core::biot_savart_f32::induced_velocity_f32;
 use wakegait_core::simulation::simulate;
 use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
 use wakegait_io::config;
@@ -85,6 +86,9 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         .map_err(|e| Failure::Run(e.to_string()))?;
     let t1 = one.install(|| best_of(reps, || induced_velocity(&segs, &pts, core, &mut out)));
     let tn = best_of(reps, || induced_velocity(&segs, &pts, core, &mut out));
+    let t1_f32 =
+        one.install(|| best_of(reps, || induced_velocity_f32(&segs, &pts, core, &mut out)));
+    let tn_f32 = best_of(reps, || induced_velocity_f32(&segs, &pts, core, &mut out));
     let inter = (nt * ns) as f64;
     row(
         "Biot–Savart kernel, Lamb–Oseen, f64, 1 thread",
@@ -95,6 +99,16 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         &format!("Biot–Savart kernel, Lamb–Oseen, f64, {threads} threads"),
         &format!("{nt} × {ns}"),
         format!("{:.3e} interactions/s", inter / tn),
+    );
+    row(
+        "Biot–Savart kernel, Lamb–Oseen, f32, 1 thread",
+        &format!("{nt} × {ns}"),
+        format!("{:.3e} interactions/s", inter / t1_f32),
+    );
+    row(
+        &format!("Biot–Savart kernel, Lamb–Oseen, f32, {threads} threads"),
+        &format!("{nt} × {ns}"),
+        format!("{:.3e} interactions/s", inter / tn_f32),
     );
 
     // Treecode vs direct on a wake sheet, targets = the sheet's own nodes.
@@ -151,12 +165,20 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
             format!("{:.2} ms", t * 1e3),
         );
     }
-    let (t, _) = time_case(RIGID_FLAPPING, reps)?;
-    row(
-        "free-wake rigid flapping case (examples/rigid-flapping.toml)",
-        "20 elements, 30 steps/cycle, 3 cycles",
-        format!("{:.1} ms", t * 1e3),
-    );
+    for (label, text) in [
+        ("f32 sums, as in the file", RIGID_FLAPPING.to_string()),
+        (
+            "f64 sums",
+            RIGID_FLAPPING.replace("precision = \"f32\"", "precision = \"f64\""),
+        ),
+    ] {
+        let (t, _) = time_case(&text, reps)?;
+        row(
+            &format!("free-wake rigid flapping case (examples/rigid-flapping.toml), {label}"),
+            "20 elements, 30 steps/cycle, 3 cycles",
+            format!("{:.1} ms", t * 1e3),
+        );
+    }
     let (t, _) = time_case(&paper_case(40, 100, 3, "prescribed"), reps)?;
     row(
         "design evaluation, prescribed wake (paper case)",
@@ -168,12 +190,16 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         ("every point, a row every step", "symmetry = \"off\"\n"),
         ("mirror symmetry, a row every step", ""),
         (
-            "mirror symmetry, a row every 2 steps (default run)",
+            "mirror symmetry, a row every 2 steps",
             "shed_every_steps = 2\n",
         ),
         (
-            "mirror symmetry, a row every 2 steps, frozen after 1 cycle",
-            "shed_every_steps = 2\nmax_age_cycles = 1.0\n",
+            "mirror symmetry, a row every 2 steps, f32 sums",
+            "shed_every_steps = 2\nprecision = \"f32\"\n",
+        ),
+        (
+            "mirror symmetry, a row every 2 steps, f32 sums, frozen after 1 cycle (default run)",
+            "shed_every_steps = 2\nprecision = \"f32\"\nmax_age_cycles = 1.0\n",
         ),
     ] {
         let (t, _) = time_case(&paper_case_with(40, 100, cycles, "free", extra), 1)?;

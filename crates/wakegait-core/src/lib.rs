@@ -9,6 +9,7 @@
 //! | [`kinematics`] | shape variables, output functions, point poses and velocities (§2, §4) |
 //! | [`aero`] | unsteady lifting line with Wagner's function in state space (§5) |
 //! | [`biot_savart`] | straight-segment vortex kernels (§6) |
+//! | [`biot_savart_f32`] | single-precision direct kernel for free-wake sums (§6) |
 //! | [`treecode`] | fast summation of the kernels (§6) |
 //! | [`wake`] | vortex-ring lattice, shedding and wake motion (§6) |
 //! | [`simulation`] | time marching of wing + wake over gait cycles |
@@ -19,6 +20,7 @@
 
 pub mod aero;
 pub mod biot_savart;
+pub mod biot_savart_f32;
 pub mod design;
 pub mod error;
 pub mod field;

@@ -34,6 +34,10 @@
 //! evaluations). The same option as `DTfvw` of OpenFAST's free vortex wake module (Shaler
 //! et al. 2020, NREL/TP-5000-75959).
 //!
+//! **Precision.** With [`Precision::F32`] the direct sums of the free wake run in single
+//! precision (positions and the time integration stay f64): relative velocity errors ≈ 1e-6,
+//! far below the wake's time-discretization error (README, "Free-wake tangling").
+//!
 //! **Mirror symmetry.** With [`Symmetry::Auto`] and a gait that drives both wings the same way
 //! (the body moves only in its plane of symmetry x–z), the flow is mirror-symmetric about y = 0:
 //! u(x, −y, z) = (u, −v, w)(x, y, z). Column j of a row is the mirror of column n − j (span
@@ -46,6 +50,7 @@
 //! formula of §5).
 
 use crate::biot_savart::{CoreModel, Points, Segments};
+use crate::biot_savart_f32::induced_velocity_f32;
 use crate::kinematics::V3;
 use crate::treecode::{Summation, induced_velocity_summed};
 
@@ -80,6 +85,23 @@ pub enum Symmetry {
     Off,
 }
 
+/// Arithmetic of the free wake's direct Biot–Savart sums.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Precision {
+    /// f64 kernel ([`crate::biot_savart`]) (default).
+    #[default]
+    F64,
+    /// f32 kernel ([`crate::biot_savart_f32`], ≈ 2.5× the throughput, errors ≈ 1e-6 of the
+    /// largest velocity) for direct sums; treecode sums stay f64.
+    F32,
+}
+
+/// With [`Precision::F32`], [`Summation::Auto`] switches to the (f64) treecode only above this
+/// many times its threshold: the f32 direct sum is ≈ 2.5× faster than the f64 one, and the
+/// treecode gains that much over f64 direct summation only near 1e9 interactions (`wakegait
+/// bench`: 1.7× at 2.6e8, 2.6–2.9× at 1.05e9 on a wake sheet).
+pub const F32_AUTO_THRESHOLD_FACTOR: f64 = 100.0;
+
 /// Wake parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WakeParams {
@@ -94,6 +116,8 @@ pub struct WakeParams {
     /// Wake time step in aero steps, k ≥ 1 (default 1): a row is shed and the wake advanced
     /// by Δt_w = k Δt every k-th step (see the module docs).
     pub shed_interval: usize,
+    /// Arithmetic of direct sums of the free wake (default f64).
+    pub precision: Precision,
 }
 
 impl Default for WakeParams {
@@ -105,6 +129,7 @@ impl Default for WakeParams {
             age_limit: None,
             symmetry: Symmetry::Auto,
             shed_interval: 1,
+            precision: Precision::F64,
         }
     }
 }
@@ -251,7 +276,20 @@ impl Wake {
             }
         }
         let mut out = vec![[0.0; 3]; targets.len()];
-        induced_velocity_summed(segments, &targets, params.core, &params.summation, &mut out);
+        let interactions = segments.len() as f64 * targets.len() as f64;
+        let direct_f32 = params.precision == Precision::F32
+            && match params.summation {
+                Summation::Direct => true,
+                Summation::Treecode(_) => false,
+                Summation::Auto {
+                    min_interactions, ..
+                } => interactions < min_interactions * F32_AUTO_THRESHOLD_FACTOR,
+            };
+        if direct_f32 {
+            induced_velocity_f32(segments, &targets, params.core, &mut out);
+        } else {
+            induced_velocity_summed(segments, &targets, params.core, &params.summation, &mut out);
+        }
         if !mirror {
             return out.into_iter().map(|u| V3::new(u[0], u[1], u[2])).collect();
         }

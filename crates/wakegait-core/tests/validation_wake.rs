@@ -34,6 +34,22 @@ fn flapping_case(mode: WakeMode) -> CaseParams {
     c
 }
 
+/// The paper-case three-axes armwing (c_p = 0.17 m, Λ_d = 20°) with a free wake.
+fn armwing_case(elements: usize, steps_per_cycle: usize, cycles: usize) -> CaseParams {
+    let mut c = common::paper_case(
+        Morphing::ThreeAxes(wakegait_core::kinematics::presets::three_axes()),
+        Planform::Armwing {
+            proximal_chord: 0.17,
+            distal_sweep: 20f64.to_radians(),
+        },
+        elements,
+        steps_per_cycle,
+        cycles,
+    );
+    c.wake.mode = WakeMode::Free;
+    c
+}
+
 /// Wing + wake segments at the end of a run.
 fn final_lattice(r: &wakegait_core::simulation::SimulationResult) -> Segments {
     let bound = BoundLattice {
@@ -218,9 +234,15 @@ fn free_wake_behind_a_lifting_wing_moves_down() {
 #[test]
 fn free_wake_does_not_depend_on_thread_count() {
     // Direct and tree summation are fixed-order sums per target: 1e-12 relative.
-    for summation in [Summation::Direct, Summation::default()] {
+    use wakegait_core::wake::Precision;
+    for (summation, precision) in [
+        (Summation::Direct, Precision::F64),
+        (Summation::default(), Precision::F64),
+        (Summation::Direct, Precision::F32),
+    ] {
         let mut c = flapping_case(WakeMode::Free);
         c.wake.summation = summation;
+        c.wake.precision = precision;
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
@@ -277,16 +299,7 @@ fn mirror_symmetry_gives_the_full_evaluation_and_a_mirrored_wake() {
     // 4e-12 after 24, 7e-10 after 32, 4e-4 after 48 — the grid-scale instability of the
     // vortex sheet, README "Free-wake tangling"), so the comparison is made after 16 steps with
     // a tolerance of 1e-12 m (40× the measured asymmetry).
-    let mut c = common::paper_case(
-        Morphing::ThreeAxes(wakegait_core::kinematics::presets::three_axes()),
-        Planform::Armwing {
-            proximal_chord: 0.17,
-            distal_sweep: 20f64.to_radians(),
-        },
-        12,
-        24,
-        2,
-    );
+    let mut c = armwing_case(12, 24, 2);
     c.solver.steps = 16;
     c.wake.mode = WakeMode::Free;
     assert!(c.uses_mirror_symmetry());
@@ -376,16 +389,7 @@ fn free_wake_converges_with_the_wake_time_step() {
     // the 0.01 m core of DESIGN.md the same comparison does not settle (README, "Free-wake
     // tangling").
     let case = |k: usize| {
-        let mut c = common::paper_case(
-            Morphing::ThreeAxes(wakegait_core::kinematics::presets::three_axes()),
-            Planform::Armwing {
-                proximal_chord: 0.17,
-                distal_sweep: 20f64.to_radians(),
-            },
-            20,
-            80,
-            1,
-        );
+        let mut c = armwing_case(20, 80, 1);
         c.wake.mode = WakeMode::Free;
         c.wake.core = CoreModel::LambOseen { radius: 0.04 };
         c.wake.shed_interval = k;
@@ -412,4 +416,32 @@ fn free_wake_converges_with_the_wake_time_step() {
         e2 < 0.5 * e4,
         "no convergence: {e2} m (2Δt) vs {e4} m (4Δt)"
     );
+}
+
+#[test]
+fn single_precision_sums_move_the_wake_like_double_precision() {
+    use wakegait_core::wake::Precision;
+    // The three-axes armwing's free wake after 16 steps (before the grid-scale instability
+    // amplifies differences, see `mirror_symmetry_gives_the_full_evaluation_and_a_mirrored_wake`)
+    // with f32 and f64 direct sums. The f32 kernel's velocity error is ≈ 1e-6 of the largest
+    // velocity (≈ 1 m/s here), so over 16 steps of 1/48 s a point moves ≲ 16 · 1e-6 · 1/48
+    // ≈ 3e-7 m differently; measured worst difference 1.3e-6 m (the young sheet already
+    // amplifies differences a few times). Tolerance 1e-5 m (1e-3 of the core radius).
+    let mut c = armwing_case(12, 24, 1);
+    c.solver.steps = 16;
+    c.wake.mode = WakeMode::Free;
+    c.wake.summation = Summation::Direct;
+    let double = simulate(&c, &mut |_| {}).unwrap();
+    c.wake.precision = Precision::F32;
+    let single = simulate(&c, &mut |_| {}).unwrap();
+    let mut worst = 0.0f64;
+    for (p, q) in single
+        .final_wake
+        .points
+        .iter()
+        .zip(&double.final_wake.points)
+    {
+        worst = worst.max((p - q).norm());
+    }
+    assert!(worst > 0.0 && worst < 1e-5, "f32 vs f64 wake: {worst:e} m");
 }

@@ -19,7 +19,7 @@ use wakegait_core::kinematics::{
 use wakegait_core::linkage::LinkageParams;
 use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
-use wakegait_core::wake::{AgeLimit, Symmetry, WakeMode, WakeParams};
+use wakegait_core::wake::{AgeLimit, Precision, Symmetry, WakeMode, WakeParams};
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.
 pub const DEFAULT_CASE_TOML: &str = include_str!("default_case.toml");
@@ -153,6 +153,13 @@ pub enum RawCoreModel {
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
+pub enum RawPrecision {
+    F64,
+    F32,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
 pub enum RawSymmetry {
     Auto,
     Off,
@@ -183,6 +190,8 @@ pub struct RawWake {
     pub symmetry: Option<RawSymmetry>,
     /// Wake time step in aero steps: a row is shed (and the wake advanced) every k steps.
     pub shed_every_steps: Option<i64>,
+    /// Arithmetic of the free wake's direct sums: "f64" (default) or "f32".
+    pub precision: Option<RawPrecision>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -855,6 +864,10 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
     }
     let wake = WakeParams {
         shed_interval,
+        precision: match wk.precision.unwrap_or(RawPrecision::F64) {
+            RawPrecision::F64 => Precision::F64,
+            RawPrecision::F32 => Precision::F32,
+        },
         mode,
         core,
         age_limit,
