@@ -129,6 +129,21 @@ fn out_of_range_values_name_the_field_value_and_range() {
         &["wake.shed_every_steps", "0", "1 <="],
     );
     assert_input_error(
+        "core-growth-delta",
+        "[wake]\ncore_growth_delta = 0.5\n",
+        &["wake.core_growth_delta", "0.5", "1 <="],
+    );
+    assert_input_error(
+        "core-growth-nu",
+        "[wake]\nkinematic_viscosity = 1e-5\n",
+        &["wake.core_growth_delta", "kinematic_viscosity"],
+    );
+    assert_input_error(
+        "core-growth-no-core",
+        "[wake]\ncore_model = \"none\"\ncore_growth_delta = 10.0\n",
+        &["wake.core_growth_delta", "no core to grow"],
+    );
+    assert_input_error(
         "symmetry",
         "[wake]\nsymmetry = \"mirror\"\n",
         &["mirror", "auto", "off"],

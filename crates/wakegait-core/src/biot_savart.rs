@@ -141,6 +141,10 @@ pub struct Segments {
     pub bz: Vec<f64>,
     /// Circulation Γ [m²/s], positive by the right-hand rule about A→B, len = n.
     pub gamma: Vec<f64>,
+    /// Per-segment core radius r_c \[m\] (e.g. grown with age), len = n, or empty: then every
+    /// segment has the radius of the [`CoreModel`]. Used by the regularized models only (the
+    /// model chooses the core function; [`CoreModel::None`] ignores it).
+    pub core_radius: Vec<f64>,
 }
 
 impl Segments {
@@ -153,6 +157,7 @@ impl Segments {
             by: Vec::with_capacity(n),
             bz: Vec::with_capacity(n),
             gamma: Vec::with_capacity(n),
+            core_radius: Vec::new(),
         }
     }
     pub fn len(&self) -> usize {
@@ -169,6 +174,7 @@ impl Segments {
         self.by.clear();
         self.bz.clear();
         self.gamma.clear();
+        self.core_radius.clear();
     }
     /// Appends segment `a`→`b` \[m\] with circulation `gamma` [m²/s].
     pub fn push(&mut self, a: [f64; 3], b: [f64; 3], gamma: f64) {
@@ -188,6 +194,14 @@ impl Segments {
     pub fn b(&self, i: usize) -> [f64; 3] {
         [self.bx[i], self.by[i], self.bz[i]]
     }
+    /// Core radius of segment `i` \[m\]: its own if `core_radius` is set, else `default`.
+    pub fn core_radius_or(&self, i: usize, default: f64) -> f64 {
+        self.core_radius.get(i).copied().unwrap_or(default)
+    }
+    /// Largest core radius \[m\]: `default` and every per-segment radius (NaN-free max).
+    pub fn max_core_radius(&self, default: f64) -> f64 {
+        self.core_radius.iter().fold(default, |m, &r| m.max(r))
+    }
     /// Panics if the arrays differ in length (an internal bug, not a user error).
     pub(crate) fn assert_consistent(&self) {
         let n = self.gamma.len();
@@ -196,6 +210,10 @@ impl Segments {
                 .iter()
                 .all(|v| v.len() == n),
             "Segments: all arrays must have the same length"
+        );
+        assert!(
+            self.core_radius.is_empty() || self.core_radius.len() == n,
+            "Segments: core_radius must be empty or have one entry per segment"
         );
     }
 }
@@ -372,6 +390,7 @@ impl Prepared {
                 // Zero-length (or NaN) segment: no contribution at all.
                 return [a[0], a[1], a[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
             }
+            let rc = segments.core_radius_or(i, rc);
             let (m1, m2) = match model {
                 Model::None => (gs, ON_LINE_REL * l0sq * l0sq),
                 Model::LambOseen => {

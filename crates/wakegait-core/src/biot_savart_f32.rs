@@ -198,7 +198,10 @@ impl Prepared32 {
             let l0sq = r064[0] * r064[0] + r064[1] * r064[1] + r064[2] * r064[2];
             let k = match model {
                 MODEL_NONE => 1.0 / (l0sq * l0sq),
-                _ => 1.0 / (l0sq * rc * rc),
+                _ => {
+                    let rc = segments.core_radius_or(i, rc);
+                    1.0 / (l0sq * rc * rc)
+                }
             };
             let gs = segments.gamma[i] / FOUR_PI;
             let m1 = if model == MODEL_NONE { gs } else { gs * k };

@@ -178,7 +178,7 @@ pub fn simulate(
             &ws0,
             &scratch.gamma,
             &wake,
-            &case.wake,
+            case,
             mirror,
             &mut segments,
         ));
@@ -217,7 +217,7 @@ pub fn simulate(
                         quarter_chord: &ws0.edge_quarter_chord,
                         gamma: &scratch.gamma,
                     };
-                    wake.segments(Some(&bound), &mut segments);
+                    lattice_segments(&wake, &bound, &case.wake, step - 1, dt, &mut segments);
                     wake.induced_velocity(&segments, &case.wake, first_free_row, mirror)
                 }
             };
@@ -281,7 +281,7 @@ pub fn simulate(
                 &ws0,
                 &scratch.gamma,
                 &wake,
-                &case.wake,
+                case,
                 mirror,
                 &mut segments,
             ));
@@ -604,15 +604,33 @@ fn record(
     })
 }
 
+/// Wing + wake segments at time step `step`, with grown cores if the case asks for them.
+fn lattice_segments(
+    wake: &Wake,
+    bound: &BoundLattice,
+    params: &WakeParams,
+    step: usize,
+    time_step: f64,
+    segments: &mut Segments,
+) {
+    match (&params.core_growth, params.core.radius()) {
+        (Some(growth), Some(r0)) => {
+            wake.segments_with_core_growth(Some(bound), growth, r0, step, time_step, segments)
+        }
+        _ => wake.segments(Some(bound), segments),
+    }
+}
+
 fn snapshot(
     step: usize,
     ws: &WingState,
     gamma: &[f64],
     wake: &Wake,
-    params: &WakeParams,
+    case: &CaseParams,
     mirror: bool,
     segments: &mut Segments,
 ) -> Snapshot {
+    let (params, time_step) = (&case.wake, case.solver.time_step);
     // Velocities only for a free wake (a prescribed wake does not move; skipping them keeps
     // prescribed runs, e.g. design evaluations, free of Biot–Savart sums).
     let wake_velocity = if params.mode != WakeMode::Free || wake.rows() == 0 {
@@ -622,7 +640,7 @@ fn snapshot(
             quarter_chord: &ws.edge_quarter_chord,
             gamma,
         };
-        wake.segments(Some(&bound), segments);
+        lattice_segments(wake, &bound, params, step, time_step, segments);
         wake.induced_velocity(segments, params, 0, mirror)
     };
     Snapshot {

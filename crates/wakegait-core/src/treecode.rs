@@ -579,9 +579,10 @@ impl Tree {
             node.sin_beta = (1.0 - node.cos_beta * node.cos_beta).sqrt();
         });
         let moments = scaled_moments(&tables, &compute_moments(&tables, &nodes, &order, segments));
+        // Per-segment cores (core growth): the regularization bound uses the largest radius.
         let reg = match (core, core.radius()) {
-            (CoreModel::LambOseen { .. }, Some(rc)) => Reg::LambOseen(rc),
-            (CoreModel::Vatistas { .. }, Some(rc)) => Reg::Vatistas(rc),
+            (CoreModel::LambOseen { .. }, Some(rc)) => Reg::LambOseen(segments.max_core_radius(rc)),
+            (CoreModel::Vatistas { .. }, Some(rc)) => Reg::Vatistas(segments.max_core_radius(rc)),
             _ => Reg::None,
         };
         let prep = Prepared::from_order(segments, core, Some(&order), true);

@@ -34,6 +34,11 @@
 //! evaluations). The same option as `DTfvw` of OpenFAST's free vortex wake module (Shaler
 //! et al. 2020, NREL/TP-5000-75959).
 //!
+//! **Core growth** (optional, DESIGN.md §6): r_c² = r_c0² + 4 α δ ν τ with τ the age of a
+//! segment (spanwise edge: its row; streamwise edge: the mean of its two rows; bound vortex: 0).
+//! The Biot–Savart sums then use a core radius per segment; the treecode bounds its
+//! regularization error with the largest.
+//!
 //! **Precision.** With [`Precision::F32`] the direct sums of the free wake run in single
 //! precision (positions and the time integration stay f64): relative velocity errors ≈ 1e-6,
 //! far below the wake's time-discretization error (README, "Free-wake tangling").
@@ -102,6 +107,30 @@ pub enum Precision {
 /// bench`: 1.7× at 2.6e8, 2.6–2.9× at 1.05e9 on a wake sheet).
 pub const F32_AUTO_THRESHOLD_FACTOR: f64 = 100.0;
 
+/// Viscous core growth (DESIGN.md §6; Bhagwat & Leishman 2002, *J. Am. Helicopter Soc.* 47,
+/// 157): a segment of age τ has the core radius r_c² = r_c0² + 4 α δ ν τ, α = 1.25643
+/// ([`crate::biot_savart::LAMB_OSEEN_ALPHA`]), r_c0 the radius of the [`CoreModel`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoreGrowth {
+    /// Eddy-viscosity coefficient δ (dimensionless, ≥ 1; 1 = laminar diffusion).
+    pub eddy_viscosity_factor: f64,
+    /// Kinematic viscosity ν [m²/s] (air at 20 °C: 1.5e-5).
+    pub kinematic_viscosity: f64,
+}
+
+impl CoreGrowth {
+    /// Core radius [m] at age `age` [s] of a core that started at `r0` [m].
+    pub fn radius(&self, r0: f64, age: f64) -> f64 {
+        (r0 * r0
+            + 4.0
+                * crate::biot_savart::LAMB_OSEEN_ALPHA
+                * self.eddy_viscosity_factor
+                * self.kinematic_viscosity
+                * age.max(0.0))
+        .sqrt()
+    }
+}
+
 /// Wake parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WakeParams {
@@ -118,6 +147,8 @@ pub struct WakeParams {
     pub shed_interval: usize,
     /// Arithmetic of direct sums of the free wake (default f64).
     pub precision: Precision,
+    /// Core radius growing with the age of each segment (default: none, constant core).
+    pub core_growth: Option<CoreGrowth>,
 }
 
 impl Default for WakeParams {
@@ -130,6 +161,7 @@ impl Default for WakeParams {
             symmetry: Symmetry::Auto,
             shed_interval: 1,
             precision: Precision::F64,
+            core_growth: None,
         }
     }
 }
@@ -204,6 +236,32 @@ impl Wake {
 
     /// All merged segments of the lattice: wake plus, if given, the bound strip.
     pub fn segments(&self, bound: Option<&BoundLattice>, out: &mut Segments) {
+        self.lattice_segments(bound, None, out);
+    }
+
+    /// As [`Wake::segments`], with each segment's core radius grown with its age (see
+    /// [`CoreGrowth`]): a spanwise edge has the age of its row, a streamwise edge the mean age
+    /// of its two rows, and the bound vortex (quarter chord) age 0. `step` is the current time
+    /// step, `time_step` Δt [s], `r0` the initial core radius [m].
+    pub fn segments_with_core_growth(
+        &self,
+        bound: Option<&BoundLattice>,
+        growth: &CoreGrowth,
+        r0: f64,
+        step: usize,
+        time_step: f64,
+        out: &mut Segments,
+    ) {
+        let ages = (growth, r0, step, time_step);
+        self.lattice_segments(bound, Some(ages), out);
+    }
+
+    fn lattice_segments(
+        &self,
+        bound: Option<&BoundLattice>,
+        growth: Option<(&CoreGrowth, f64, usize, f64)>,
+        out: &mut Segments,
+    ) {
         out.clear();
         let n = self.columns - 1;
         let rows = self.rows();
@@ -226,9 +284,21 @@ impl Wake {
                 bound.map(|b| b.gamma[i]).unwrap_or(0.0)
             }
         };
-        let mut push = |a: &V3, b: &V3, g: f64| {
+        // Age [s] of row k of the combined lattice (the quarter chord is new).
+        let age = |k: usize| -> f64 {
+            match growth {
+                Some((_, _, step, dt)) if k < rows => {
+                    step.saturating_sub(self.shed_step[k]) as f64 * dt
+                }
+                _ => 0.0,
+            }
+        };
+        let mut push = |a: &V3, b: &V3, g: f64, age: f64| {
             if g != 0.0 {
                 out.push([a.x, a.y, a.z], [b.x, b.y, b.z], g);
+                if let Some((law, r0, _, _)) = growth {
+                    out.core_radius.push(law.radius(r0, age));
+                }
             }
         };
         for k in 0..total_rows {
@@ -238,13 +308,19 @@ impl Wake {
                     &pts[i],
                     &pts[i + 1],
                     strip_gamma(k + 1, i) - strip_gamma(k, i),
+                    age(k),
                 );
             }
             if k >= 1 {
                 let back = row_points(k - 1);
                 for j in 0..=n {
                     let left = if j >= 1 { strip_gamma(k, j - 1) } else { 0.0 };
-                    push(&back[j], &pts[j], left - strip_gamma(k, j));
+                    push(
+                        &back[j],
+                        &pts[j],
+                        left - strip_gamma(k, j),
+                        0.5 * (age(k - 1) + age(k)),
+                    );
                 }
             }
         }

@@ -164,6 +164,7 @@ fn rounded(segs: &Segments, pts: &Points) -> (Segments, Points) {
             by: r(&segs.by, 1),
             bz: r(&segs.bz, 2),
             gamma: segs.gamma.clone(),
+            core_radius: segs.core_radius.clone(),
         },
         Points {
             x: r(&pts.x, 0),

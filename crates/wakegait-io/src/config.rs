@@ -19,7 +19,7 @@ use wakegait_core::kinematics::{
 use wakegait_core::linkage::LinkageParams;
 use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
-use wakegait_core::wake::{AgeLimit, Precision, Symmetry, WakeMode, WakeParams};
+use wakegait_core::wake::{AgeLimit, CoreGrowth, Precision, Symmetry, WakeMode, WakeParams};
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.
 pub const DEFAULT_CASE_TOML: &str = include_str!("default_case.toml");
@@ -192,6 +192,10 @@ pub struct RawWake {
     pub shed_every_steps: Option<i64>,
     /// Arithmetic of the free wake's direct sums: "f64" (default) or "f32".
     pub precision: Option<RawPrecision>,
+    /// Eddy-viscosity coefficient δ of the core growth r_c² = r_c0² + 4αδν·age (none = no growth).
+    pub core_growth_delta: Option<f64>,
+    /// Kinematic viscosity ν of the core growth [m²/s] (default 1.5e-5, air).
+    pub kinematic_viscosity: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -862,7 +866,47 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
             format!("a divisor of the {steps_per_cycle} steps per cycle"),
         ));
     }
+    let core_growth = match (wk.core_growth_delta, wk.kinematic_viscosity) {
+        (None, None) => None,
+        (None, Some(_)) => {
+            return Err(ConfigError::invalid(
+                ctx,
+                "wake.core_growth_delta",
+                "(missing)",
+                "set together with wake.kinematic_viscosity",
+            ));
+        }
+        (Some(delta), nu) => {
+            if wk.core_model == Some(RawCoreModel::None) {
+                return Err(ConfigError::invalid(
+                    ctx,
+                    "wake.core_growth_delta",
+                    delta,
+                    "a core model with a radius (core_model = \"none\" has no core to grow)",
+                ));
+            }
+            Some(CoreGrowth {
+                eddy_viscosity_factor: check_range(
+                    ctx,
+                    "wake.core_growth_delta",
+                    delta,
+                    1.0,
+                    1e4,
+                    false,
+                )?,
+                kinematic_viscosity: check_range(
+                    ctx,
+                    "wake.kinematic_viscosity",
+                    nu.unwrap_or(1.5e-5),
+                    0.0,
+                    1e-2,
+                    true,
+                )?,
+            })
+        }
+    };
     let wake = WakeParams {
+        core_growth,
         shed_interval,
         precision: match wk.precision.unwrap_or(RawPrecision::F64) {
             RawPrecision::F64 => Precision::F64,
