@@ -17,7 +17,7 @@ use wakegait_io::config;
 
 use crate::Failure;
 
-/// Best wall time of `reps` runs of `f` [s].
+/// Best wall time of `reps` runs of `f` \[s\].
 fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
     (0..reps)
         .map(|_| {

@@ -918,7 +918,7 @@ fn convergence_figure(
     write_png(&dir.join("convergence.png"), line_chart(&chart))
 }
 
-/// RMS [mm] over the first two variables of a grid (minimum over any further variables).
+/// RMS \[mm\] over the first two variables of a grid (minimum over any further variables).
 fn rms_map(
     dir: &Path,
     case: &Case,

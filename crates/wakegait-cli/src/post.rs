@@ -210,7 +210,7 @@ fn mesh_to_polydata(m: &TriMesh) -> PolyData {
 pub struct CasePost {
     /// Iso-surface views (PNG) per figure phase.
     pub iso_views: Vec<Vec<u8>>,
-    /// Volume enclosed by |ω_x| > 100 1/s at each phase [m³].
+    /// Volume enclosed by |ω_x| > 100 1/s at each phase \[m³\].
     pub omega_volume_100: Vec<f64>,
 }
 

@@ -113,7 +113,7 @@ pub struct AeroInput {
 pub struct LiftingLine {
     pub params: AeroParams,
     pub n: usize,
-    /// Chords c_i [m] and widths Δs_i [m].
+    /// Chords c_i \[m\] and widths Δs_i \[m\].
     pub chord: Vec<f64>,
     pub ds: Vec<f64>,
     /// S⁻¹, row-major n×n.
@@ -282,11 +282,11 @@ pub fn chordwise_airspeed(vrel: &V3, e_span: &V3, min_airspeed: f64) -> f64 {
     inplane.norm().max(min_airspeed)
 }
 
-/// Force of one element (inertial frame) [N] and its points of action.
+/// Force of one element (inertial frame) \[N\] and its points of action.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ElementForce {
-    /// Circulatory force, acting at the quarter chord [N].
+    /// Circulatory force, acting at the quarter chord \[N\].
     pub circulatory: V3,
-    /// Added-mass force, acting at mid-chord [N].
+    /// Added-mass force, acting at mid-chord \[N\].
     pub added_mass: V3,
 }

@@ -262,7 +262,7 @@ impl Points {
 }
 
 const FOUR_PI: f64 = 4.0 * std::f64::consts::PI;
-/// Floor for squared lengths [m²] so that 1/√ stays finite at the end points.
+/// Floor for squared lengths \[m²\] so that 1/√ stays finite at the end points.
 const TINY_SQ: f64 = 1e-300;
 /// Relative threshold for "on the line" of the singular kernel: |r1×r2|² < 1e-24 ℓ⁴.
 const ON_LINE_REL: f64 = 1e-24;
@@ -341,7 +341,7 @@ enum Model {
 }
 
 /// Per-segment constants in the order the kernel reads them (72 bytes each):
-/// A \[m\], r0 = B − A \[m\], ℓ² [m²], m1, m2 (model dependent, see [`Prepared::new`]).
+/// A \[m\], r0 = B − A \[m\], ℓ² \[m²\], m1, m2 (model dependent, see [`Prepared::new`]).
 pub(crate) type SegCoef = [f64; 9];
 
 /// Segments preprocessed for the vector kernel (array of structures, read sequentially).
@@ -569,14 +569,14 @@ impl Lanes for Scalar8 {
 /// Geometry of one segment at the target lanes (first pipeline stage).
 #[derive(Clone, Copy)]
 struct Geom<V> {
-    /// r1 × r2 [m²].
+    /// r1 × r2 \[m²\].
     c: [V; 3],
     /// |r1 × r2|² [m⁴].
     c2: V,
-    /// |r1|² + 1e-300, |r2|² + 1e-300 [m²].
+    /// |r1|² + 1e-300, |r2|² + 1e-300 \[m²\].
     n1sq: V,
     n2sq: V,
-    /// r0·r1, r0·r2 [m²].
+    /// r0·r1, r0·r2 \[m²\].
     d1: V,
     d2: V,
     /// The segment's model constants m1, m2.

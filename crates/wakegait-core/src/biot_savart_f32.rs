@@ -136,11 +136,11 @@ type TargetLanes = [[f32; LANES]; 3];
 type AccLanes = [[f64; LANES]; 3];
 
 /// Per-segment constants in the order the kernel reads them (36 bytes each):
-/// A \[m\] (local frame), r0 = B − A \[m\], ℓ² [m²], m1, k (see [`Prepared32::new`]).
+/// A \[m\] (local frame), r0 = B − A \[m\], ℓ² \[m²\], m1, k (see [`Prepared32::new`]).
 type SegCoef = [f32; 9];
 
 const FOUR_PI: f64 = 4.0 * std::f64::consts::PI;
-/// Added to squared lengths [m²] and to x so that 1/√ and 1/x stay finite at exact zeros; it
+/// Added to squared lengths \[m²\] and to x so that 1/√ and 1/x stay finite at exact zeros; it
 /// changes a value only below ≈ 2e-23, where the result does not depend on it.
 const TINY: f32 = 1e-30;
 /// The singular model's "on the line" threshold on x = (ρ/ℓ)², the f64 kernel's
@@ -401,14 +401,14 @@ impl Lanes for Scalar16 {
 /// Geometry of one segment at the target lanes (first pipeline stage).
 #[derive(Clone, Copy)]
 struct Geom<V> {
-    /// r1 × r2 [m²].
+    /// r1 × r2 \[m²\].
     c: [V; 3],
     /// |r1 × r2|² [m⁴].
     c2: V,
-    /// |r1|² + TINY, |r2|² + TINY [m²].
+    /// |r1|² + TINY, |r2|² + TINY \[m²\].
     n1sq: V,
     n2sq: V,
-    /// r0·r1, r0·r2 [m²]; after the second stage `d1` holds r0·(r1/|r1| − r2/|r2|) \[m\].
+    /// r0·r1, r0·r2 \[m²\]; after the second stage `d1` holds r0·(r1/|r1| − r2/|r2|) \[m\].
     d1: V,
     d2: V,
     /// The segment's m1 and k.

@@ -5,7 +5,7 @@
 //! `d = (d_1 … d_k)`, each variable with box bounds `[lower, upper]`, kept in the canonical
 //! order of [`DesignVariable::all`] and in *interface units* (metres for the chord, degrees for
 //! angles, a bare factor for the linkage scale) so that logs and reports read directly:
-//! - `proximal_chord` c_p [m] and `distal_sweep_deg` Λ_d [deg]: the paper's design space
+//! - `proximal_chord` c_p \[m\] and `distal_sweep_deg` Λ_d \[deg\]: the paper's design space
 //!   (DESIGN.md §3; the tip chord c_t follows from the mean-chord constraint);
 //! - `<shape>_<coefficient>_deg` for the shape variables humerus, radius, sweep and pitch with
 //!   the coefficients `mean`, `amplitude` and `phase` of the output function (DESIGN.md §4).
@@ -28,7 +28,7 @@
 //! target W_d on the same layout,
 //!
 //! ```text
-//! J(d) = (1/N) Σ_p |W_p(d) − W_d,p|²   [m²],   RMS = √J   (reported in mm)
+//! J(d) = (1/N) Σ_p |W_p(d) − W_d,p|²   \[m²\],   RMS = √J   (reported in mm)
 //! ```
 //!
 //! over all N = rows × columns points (DESIGN.md §9). Where both wakes carry ring
@@ -135,11 +135,11 @@ impl ShapeVariable {
 /// A coefficient of an output function (see the module docs for the amplitude/phase rule).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Coefficient {
-    /// Mean a_0 [deg].
+    /// Mean a_0 \[deg\].
     Mean,
-    /// Amplitude A of the fundamental [deg] (higher harmonics scaled along).
+    /// Amplitude A of the fundamental \[deg\] (higher harmonics scaled along).
     Amplitude,
-    /// Phase φ_0 of the fundamental, `A cos(φ − φ_0)` [deg] (higher harmonics shifted along).
+    /// Phase φ_0 of the fundamental, `A cos(φ − φ_0)` \[deg\] (higher harmonics shifted along).
     Phase,
 }
 
@@ -158,11 +158,11 @@ impl Coefficient {
 /// One design variable, in interface units (see [`DesignVariable::unit`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum DesignVariable {
-    /// Armwing proximal chord c_p [m].
+    /// Armwing proximal chord c_p \[m\].
     ProximalChord,
-    /// Armwing distal leading-edge sweep Λ_d [deg].
+    /// Armwing distal leading-edge sweep Λ_d \[deg\].
     DistalSweep,
-    /// A Fourier coefficient of a shape variable's output function [deg].
+    /// A Fourier coefficient of a shape variable's output function \[deg\].
     Shape {
         variable: ShapeVariable,
         coefficient: Coefficient,
@@ -215,7 +215,7 @@ impl DesignVariable {
         }
     }
 
-    /// An axis label with the unit, e.g. `"proximal chord c_p [m]"`.
+    /// An axis label with the unit, e.g. `"proximal chord c_p \[m\]"`.
     pub fn label(&self) -> String {
         match self {
             Self::ProximalChord => "proximal chord c_p [m]".into(),
@@ -462,7 +462,7 @@ pub fn fundamental(series: &FourierSeries) -> (f64, f64) {
     (amp, if amp > 0.0 { b.atan2(a) } else { 0.0 })
 }
 
-/// The series of `q(φ − delta)`: harmonic m rotated by m·delta [rad].
+/// The series of `q(φ − delta)`: harmonic m rotated by m·delta \[rad\].
 pub fn delayed(series: &FourierSeries, delta: f64) -> FourierSeries {
     let h = series.cos.len().max(series.sin.len());
     let mut out = FourierSeries {
@@ -480,7 +480,7 @@ pub fn delayed(series: &FourierSeries, delta: f64) -> FourierSeries {
     out
 }
 
-/// Applies new mean / amplitude / phase [rad] to a series (rule in the module docs).
+/// Applies new mean / amplitude / phase \[rad\] to a series (rule in the module docs).
 fn reshape(
     series: &mut FourierSeries,
     mean: Option<f64>,
@@ -523,14 +523,14 @@ fn reshape(
 /// How well a wake matches the target.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WakeMatch {
-    /// J = mean |W − W_d|² [m²].
+    /// J = mean |W − W_d|² \[m²\].
     pub cost_m2: f64,
     /// RMS difference of the ring circulations where both wakes have one [m²/s].
     pub circulation_rms: Option<f64>,
 }
 
 impl WakeMatch {
-    /// RMS distance √J [m].
+    /// RMS distance √J \[m\].
     pub fn rms_m(&self) -> f64 {
         self.cost_m2.sqrt()
     }
@@ -724,22 +724,22 @@ pub fn resample(
 /// downstroke's circulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BatReference {
-    /// Body mass [kg].
+    /// Body mass \[kg\].
     pub mass_kg: f64,
     /// Flight speed [m/s].
     pub speed: f64,
-    /// Wingspan [m].
+    /// Wingspan \[m\].
     pub span: f64,
     /// Aspect ratio b²/S [-].
     pub aspect_ratio: f64,
     /// Projected span at mid-upstroke / mid-downstroke [-], in (0, 1).
     pub upstroke_span_ratio: f64,
-    /// Hand-wing sweep at mid-upstroke [deg].
+    /// Hand-wing sweep at mid-upstroke \[deg\].
     pub sweep_amplitude_deg: f64,
 
     /// Armwing proximal chord / mean chord [-].
     pub proximal_chord_ratio: f64,
-    /// Armwing distal sweep [deg].
+    /// Armwing distal sweep \[deg\].
     pub distal_sweep_deg: f64,
 }
 
@@ -771,41 +771,41 @@ pub const SCALING_ELEMENTS_COARSE: usize = 8;
 pub struct ScaledBat {
     /// The simulation case of the bat gait (the robot's solver, wake and flight settings).
     pub params: CaseParams,
-    /// Bat wingbeat frequency [Hz], stroke amplitude (peak to peak) [deg], tip excursion [m].
+    /// Bat wingbeat frequency \[Hz\], stroke amplitude (peak to peak) \[deg\], tip excursion \[m\].
     pub bat_frequency_hz: f64,
     pub bat_stroke_amplitude_deg: f64,
     pub bat_tip_excursion_m: f64,
     /// St = f A / U of the bat, matched by the robot-size gait [-].
     pub strouhal: f64,
-    /// Peak-to-peak tip excursion of the scaled gait [m].
+    /// Peak-to-peak tip excursion of the scaled gait \[m\].
     pub tip_excursion_m: f64,
-    /// Humerus amplitude B, fold angle E and upstroke feathering F [deg] of the scaled gait.
+    /// Humerus amplitude B, fold angle E and upstroke feathering F \[deg\] of the scaled gait.
     pub flap_amplitude_deg: f64,
     pub fold_deg: f64,
     pub feather_deg: f64,
     /// Achieved projected-span ratio mid-upstroke / mid-downstroke [-].
     pub upstroke_span_ratio: f64,
-    /// Phase φ_h of the robot's humerus fundamental the bat is locked to [deg].
+    /// Phase φ_h of the robot's humerus fundamental the bat is locked to \[deg\].
     pub phase_lock_deg: f64,
 }
 
 impl BatReference {
-    /// Wing area S = b²/AR [m²].
+    /// Wing area S = b²/AR \[m²\].
     pub fn wing_area(&self) -> f64 {
         self.span * self.span / self.aspect_ratio
     }
 
-    /// Wingbeat frequency (Bullen & McKenzie 2002) [Hz].
+    /// Wingbeat frequency (Bullen & McKenzie 2002) \[Hz\].
     pub fn frequency(&self) -> f64 {
         5.54 - 3.068 * self.mass_kg.log10() - 2.857 * self.speed.log10()
     }
 
-    /// Peak-to-peak stroke amplitude (Bullen & McKenzie 2002) [deg].
+    /// Peak-to-peak stroke amplitude (Bullen & McKenzie 2002) \[deg\].
     pub fn stroke_amplitude_deg(&self) -> f64 {
         56.92 + 5.18 * self.speed + 16.06 * self.wing_area().log10()
     }
 
-    /// Peak-to-peak tip excursion of the extended wing, A = b sin(θ/2) [m].
+    /// Peak-to-peak tip excursion of the extended wing, A = b sin(θ/2) \[m\].
     pub fn tip_excursion(&self) -> f64 {
         self.span * (0.5 * self.stroke_amplitude_deg().to_radians()).sin()
     }
@@ -988,8 +988,8 @@ impl BatReference {
     }
 
     /// Output functions of the bat gait with humerus amplitude `flap`, fold `fold` and
-    /// upstroke feathering `feather` [rad], written in the bat phase and delayed by
-    /// `delta` = φ_h − π/2 [rad].
+    /// upstroke feathering `feather` \[rad\], written in the bat phase and delayed by
+    /// `delta` = φ_h − π/2 \[rad\].
     pub fn shape_functions(
         &self,
         flap: f64,
@@ -1023,7 +1023,7 @@ impl BatReference {
     }
 }
 
-/// Phase φ_h of the humerus fundamental of a gait [rad] (π/2, the DESIGN.md §2 convention,
+/// Phase φ_h of the humerus fundamental of a gait \[rad\] (π/2, the DESIGN.md §2 convention,
 /// for a gait without one).
 pub fn humerus_phase(morphing: &Morphing) -> Result<f64, DesignError> {
     let series = match morphing {
@@ -1089,7 +1089,7 @@ pub enum Evaluation {
 }
 
 impl Evaluation {
-    /// J [m²] for ranking; +∞ for infeasible and failed designs (and a non-finite J).
+    /// J \[m²\] for ranking; +∞ for infeasible and failed designs (and a non-finite J).
     pub fn cost(&self) -> f64 {
         match self {
             Self::Ok(m) if m.cost_m2.is_finite() => m.cost_m2,
@@ -1115,7 +1115,7 @@ pub struct Record {
     /// Design vector in interface units, len = dim.
     pub x: Vec<f64>,
     pub evaluation: Evaluation,
-    /// Wall time of the evaluation [s] (not used by the search).
+    /// Wall time of the evaluation \[s\] (not used by the search).
     pub wall_time_s: f64,
 }
 
@@ -1149,7 +1149,7 @@ pub struct NelderMeadOptions {
     pub initial_step: f64,
     /// Simplex size at convergence, fraction of each range (default 1e-4).
     pub x_tolerance: f64,
-    /// Cost spread of the simplex at convergence [m²] (default 1e-12 = (1 µm)²).
+    /// Cost spread of the simplex at convergence \[m²\] (default 1e-12 = (1 µm)²).
     pub cost_tolerance_m2: f64,
     /// Restarts from the best point after convergence (default 2).
     pub restarts: usize,

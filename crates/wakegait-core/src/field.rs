@@ -59,7 +59,7 @@
 //! (fixed point chunks, grid planes), and each output value is summed in a fixed order (segment
 //! index), so results are bitwise identical for any number of threads.
 //!
-//! Units: positions [m], circulation [m²/s], velocity [m/s], vorticity [1/s], σ [m].
+//! Units: positions \[m\], circulation [m²/s], velocity [m/s], vorticity [1/s], σ \[m\].
 
 use crate::biot_savart::{CoreModel, Points, Segments, induced_velocity};
 use crate::error::ParamError;
@@ -74,7 +74,7 @@ pub const MAX_GRID_POINTS: usize = 1 << 31;
 /// of the peak core vorticity per segment.
 pub const DEFAULT_CUTOFF_SIGMAS: f64 = 4.0;
 
-/// Default core radius r_c = σ [m]: about 0.07 c̄, 1 cm in the paper case (DESIGN.md §6).
+/// Default core radius r_c = σ \[m\]: about 0.07 c̄, 1 cm in the paper case (DESIGN.md §6).
 pub const DEFAULT_CORE_RADIUS: f64 = 0.01;
 
 /// Points evaluated per parallel task by the velocity functions.
@@ -87,9 +87,9 @@ const VELOCITY_CHUNK: usize = 256;
 /// A regular 3-D lattice of points (VTK ImageData layout, x fastest).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grid {
-    /// Position of point (0, 0, 0) [m].
+    /// Position of point (0, 0, 0) \[m\].
     pub origin: [f64; 3],
-    /// Distance between neighbouring points along x, y, z [m]; each finite and > 0.
+    /// Distance between neighbouring points along x, y, z \[m\]; each finite and > 0.
     pub spacing: [f64; 3],
     /// Number of points along x, y, z; point index = i + nx·(j + ny·k).
     pub dims: [usize; 3],
@@ -98,7 +98,7 @@ pub struct Grid {
 /// How [`Grid::around`] chooses the resolution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum GridResolution {
-    /// The same spacing on every axis [m], > 0.
+    /// The same spacing on every axis \[m\], > 0.
     Spacing(f64),
     /// The finest cubic spacing whose grid has at most this many points (≥ 2^d, d the number
     /// of axes with positive extent).
@@ -106,7 +106,7 @@ pub enum GridResolution {
 }
 
 impl Grid {
-    /// A grid with the given origin [m], spacing [m] and point counts, validated.
+    /// A grid with the given origin \[m\], spacing \[m\] and point counts, validated.
     pub fn new(origin: [f64; 3], spacing: [f64; 3], dims: [usize; 3]) -> Result<Self, ParamError> {
         let g = Self {
             origin,
@@ -279,7 +279,7 @@ impl Grid {
         [index % nx, (index / nx) % ny, index / (nx * ny)]
     }
 
-    /// Position of point (i, j, k) [m].
+    /// Position of point (i, j, k) \[m\].
     #[inline]
     pub fn point(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
         [
@@ -289,7 +289,7 @@ impl Grid {
         ]
     }
 
-    /// Position of the last point (nx−1, ny−1, nz−1) [m] (the origin for an empty grid).
+    /// Position of the last point (nx−1, ny−1, nz−1) \[m\] (the origin for an empty grid).
     pub fn max_corner(&self) -> [f64; 3] {
         let d = self.dims.map(|n| n.saturating_sub(1));
         self.point(d[0], d[1], d[2])
@@ -343,7 +343,7 @@ fn bounding_box(
 /// How vorticity is computed on a grid (DESIGN.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum VorticityMethod {
-    /// Closed-form Gaussian-smoothed filaments, binned ([`vorticity_on_grid`]). `sigma` = σ [m]
+    /// Closed-form Gaussian-smoothed filaments, binned ([`vorticity_on_grid`]). `sigma` = σ \[m\]
     /// (use σ = r_c to match a Lamb–Oseen core), `cutoff_sigmas` = cutoff distance / σ.
     GaussianFilament { sigma: f64, cutoff_sigmas: f64 },
     /// Central-difference curl of the regularized velocity on the grid ([`curl_on_grid`]).
@@ -487,7 +487,7 @@ struct GaussSegment {
     b: [f64; 3],
     /// Unit tangent A→B.
     t: [f64; 3],
-    /// Length ℓ [m].
+    /// Length ℓ \[m\].
     len: f64,
     /// Γ/(πσ²) [1/s].
     amp: f64,
@@ -599,7 +599,7 @@ fn gauss_segments(segments: &Segments, sigma: f64) -> Vec<GaussSegment> {
 }
 
 /// Gaussian-smoothed vorticity of one segment A→B with circulation Γ at point p [1/s]
-/// (closed form in the module docs). `sigma` [m] must be > 0 (not checked here). A zero-length
+/// (closed form in the module docs). `sigma` \[m\] must be > 0 (not checked here). A zero-length
 /// segment gives zero.
 pub fn segment_vorticity(
     a: [f64; 3],
@@ -645,7 +645,7 @@ pub fn vorticity_at(
 /// Gaussian-smoothed vorticity on a grid [1/s], binned: a segment contributes only within
 /// `cutoff_sigmas·σ` of itself (see the module docs for the truncation bound). Parallel over grid
 /// planes; each value is summed in segment order, so the result does not depend on the thread
-/// count. `sigma` [m] and `cutoff_sigmas` must be finite and > 0
+/// count. `sigma` \[m\] and `cutoff_sigmas` must be finite and > 0
 /// ([`DEFAULT_CUTOFF_SIGMAS`] = 4). Segments with non-finite data are ignored.
 pub fn vorticity_on_grid(
     segments: &Segments,
@@ -781,7 +781,7 @@ pub(crate) fn axis_derivative(
 
 /// ∇×v of a vector field on the grid (index order) by finite differences: second-order central
 /// inside, second-order one-sided on the grid faces, first order on an axis with two points,
-/// zero on an axis with one. Units: [v]/m.
+/// zero on an axis with one. Units: \[v\]/m.
 pub fn curl_on_grid(velocity: &[[f64; 3]], grid: &Grid) -> Vec<[f64; 3]> {
     assert_eq!(velocity.len(), grid.len(), "one velocity per grid point");
     let mut out = vec![[0.0; 3]; grid.len()];

@@ -37,8 +37,8 @@ use crate::ParamError;
 /// Planform shape of one wing (both wings are mirror images).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Planform {
-    /// Armwing with proximal chord `proximal_chord` [m] and distal leading-edge sweep
-    /// `distal_sweep` [rad]; the tip chord follows from the mean-chord constraint.
+    /// Armwing with proximal chord `proximal_chord` \[m\] and distal leading-edge sweep
+    /// `distal_sweep` \[rad\]; the tip chord follows from the mean-chord constraint.
     Armwing {
         proximal_chord: f64,
         distal_sweep: f64,
@@ -52,11 +52,11 @@ pub enum Planform {
 /// Parameters of the wing pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WingParams {
-    /// Tip-to-tip span when fully extended, `b = 2 l` [m] (> 0).
+    /// Tip-to-tip span when fully extended, `b = 2 l` \[m\] (> 0).
     pub span: f64,
-    /// Mean chord `c̄` = area / arc-length span [m] (> 0).
+    /// Mean chord `c̄` = area / arc-length span \[m\] (> 0).
     pub mean_chord: f64,
-    /// Proximal (shoulder-to-wrist) span `l_p` [m], 0 < l_p < b/2.
+    /// Proximal (shoulder-to-wrist) span `l_p` \[m\], 0 < l_p < b/2.
     pub proximal_span: f64,
     pub planform: Planform,
 }
@@ -92,18 +92,18 @@ pub enum Side {
 /// A chordwise section at span coordinate `r` of one wing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Section {
-    /// Span coordinate from the shoulder [m].
+    /// Span coordinate from the shoulder \[m\].
     pub r: f64,
-    /// Chord [m].
+    /// Chord \[m\].
     pub chord: f64,
-    /// Leading-edge chordwise position in flat-segment coordinates [m] (positive forward).
+    /// Leading-edge chordwise position in flat-segment coordinates \[m\] (positive forward).
     pub x_le: f64,
     pub segment: Segment,
     pub side: Side,
 }
 
 impl Section {
-    /// Chordwise position of the point at `fraction` of the chord behind the leading edge [m].
+    /// Chordwise position of the point at `fraction` of the chord behind the leading edge \[m\].
     pub fn x_at(&self, fraction: f64) -> f64 {
         self.x_le - fraction * self.chord
     }
@@ -113,13 +113,13 @@ impl Section {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wing {
     pub params: WingParams,
-    /// Semi-span (arc length of one wing) `l = l_p + l_d` [m].
+    /// Semi-span (arc length of one wing) `l = l_p + l_d` \[m\].
     pub semi_span: f64,
-    /// Distal span `l_d` [m].
+    /// Distal span `l_d` \[m\].
     pub distal_span: f64,
-    /// Root (proximal) chord [m].
+    /// Root (proximal) chord \[m\].
     pub proximal_chord: f64,
-    /// Tip chord [m] (0 for the elliptic wing).
+    /// Tip chord \[m\] (0 for the elliptic wing).
     pub tip_chord: f64,
 }
 
@@ -218,13 +218,13 @@ impl Wing {
         }
     }
 
-    /// Planform area of both wings, exact [m²] (= c̄ · b by construction).
+    /// Planform area of both wings, exact \[m²\] (= c̄ · b by construction).
     pub fn area(&self) -> f64 {
         self.params.mean_chord * self.params.span
     }
 }
 
-/// Tip chord from the mean-chord constraint (DESIGN.md §3) [m]; may be ≤ 0 (invalid design).
+/// Tip chord from the mean-chord constraint (DESIGN.md §3) \[m\]; may be ≤ 0 (invalid design).
 pub fn armwing_tip_chord(
     mean_chord: f64,
     proximal_span: f64,
@@ -241,18 +241,18 @@ pub fn armwing_tip_chord(
 pub struct BladeElements {
     /// Number of elements `n` (even, ≥ 4).
     pub n: usize,
-    /// Total arc length `L` tip to tip [m].
+    /// Total arc length `L` tip to tip \[m\].
     pub total_arc_length: f64,
-    /// Edge stations `s_j` [m], len = n + 1.
+    /// Edge stations `s_j` \[m\], len = n + 1.
     pub edge_s: Vec<f64>,
     /// Edge sections, len = n + 1 (the root edge `j = n/2` is on the left wing at `r = 0`;
     /// [`crate::kinematics`] places it midway between the two wings' root points).
     pub edges: Vec<Section>,
-    /// Collocation stations `s_i` [m], len = n.
+    /// Collocation stations `s_i` \[m\], len = n.
     pub s: Vec<f64>,
-    /// Element widths `Δs_i` [m], len = n.
+    /// Element widths `Δs_i` \[m\], len = n.
     pub ds: Vec<f64>,
-    /// `θ_i` [rad], len = n.
+    /// `θ_i` \[rad\], len = n.
     pub theta: Vec<f64>,
     /// Collocation sections (chord, leading edge, segment, side), len = n.
     pub sections: Vec<Section>,
@@ -303,12 +303,12 @@ impl BladeElements {
         })
     }
 
-    /// Chords of the elements [m], len = n.
+    /// Chords of the elements \[m\], len = n.
     pub fn chords(&self) -> Vec<f64> {
         self.sections.iter().map(|s| s.chord).collect()
     }
 
-    /// Discrete planform area Σ c_i Δs_i [m²].
+    /// Discrete planform area Σ c_i Δs_i \[m²\].
     pub fn area(&self) -> f64 {
         self.sections
             .iter()

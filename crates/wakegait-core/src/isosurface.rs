@@ -41,7 +41,7 @@
 //! layer by layer (in cube order), each plane or layer by one task; the pieces are joined in
 //! plane order, so the mesh is identical for every thread count.
 //!
-//! Units: those of the grid (positions [m]) and of the field.
+//! Units: those of the grid (positions \[m\]) and of the field.
 
 use crate::error::ParamError;
 use crate::field::{Grid, axis_derivative};
@@ -50,7 +50,7 @@ use rayon::prelude::*;
 /// An indexed triangle mesh.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TriMesh {
-    /// Vertex positions [m], len = n_v.
+    /// Vertex positions \[m\], len = n_v.
     pub vertices: Vec<[f64; 3]>,
     /// Unit vertex normals (toward decreasing field values for [`marching_cubes`]), len = n_v.
     pub normals: Vec<[f64; 3]>,
@@ -91,7 +91,7 @@ impl TriMesh {
         ])
     }
 
-    /// Total area [m²]. Triangles with an out-of-range index are skipped.
+    /// Total area \[m²\]. Triangles with an out-of-range index are skipped.
     pub fn area(&self) -> f64 {
         self.triangles
             .iter()
@@ -100,7 +100,7 @@ impl TriMesh {
             .sum()
     }
 
-    /// Volume enclosed by the surface [m³] by the divergence theorem, Σ a·(b×c)/6 over the
+    /// Volume enclosed by the surface \[m³\] by the divergence theorem, Σ a·(b×c)/6 over the
     /// triangles, positions taken relative to the vertex centroid. Positive when the normals
     /// point outward. Only meaningful for a closed surface (otherwise it depends on the
     /// reference point).

@@ -40,13 +40,13 @@ use crate::linkage::LinkageParams;
 
 pub type V3 = Vector3<f64>;
 
-/// A truncated Fourier series of the gait phase, `q(φ) = mean + Σ_m (cos_m cos mφ + sin_m sin mφ)` [rad].
+/// A truncated Fourier series of the gait phase, `q(φ) = mean + Σ_m (cos_m cos mφ + sin_m sin mφ)` \[rad\].
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FourierSeries {
     pub mean: f64,
-    /// Cosine coefficients for m = 1.. [rad].
+    /// Cosine coefficients for m = 1.. \[rad\].
     pub cos: Vec<f64>,
-    /// Sine coefficients for m = 1.. [rad].
+    /// Sine coefficients for m = 1.. \[rad\].
     pub sin: Vec<f64>,
 }
 
@@ -100,7 +100,7 @@ impl FourierSeries {
     }
 }
 
-/// Shape variables of one wing [rad] and their rates [rad/s].
+/// Shape variables of one wing \[rad\] and their rates [rad/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ShapeState {
     pub humerus: f64,
@@ -113,7 +113,7 @@ pub struct ShapeState {
     pub pitch_rate: f64,
 }
 
-/// Fourier output functions of the four shape variables [rad].
+/// Fourier output functions of the four shape variables \[rad\].
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ShapeFunctions {
     pub humerus: FourierSeries,
@@ -142,7 +142,7 @@ pub enum Morphing {
 }
 
 impl Morphing {
-    /// Shape variables at gait phase `phase` [rad] advancing at `phase_rate` = 2πf [rad/s].
+    /// Shape variables at gait phase `phase` \[rad\] advancing at `phase_rate` = 2πf [rad/s].
     pub fn shape(&self, phase: f64, phase_rate: f64) -> Result<ShapeState, NumericalError> {
         let ev = |f: &FourierSeries| {
             let (q, dq) = f.eval(phase);
@@ -211,26 +211,26 @@ impl Morphing {
 pub mod presets {
     use super::{FourierSeries, ShapeFunctions};
 
-    /// Humerus θ5 [deg]: mean, cos_1..3, sin_1..3.
+    /// Humerus θ5 \[deg\]: mean, cos_1..3, sin_1..3.
     pub const HUMERUS_DEG: (f64, [f64; 3], [f64; 3]) = (
         -23.106_8,
         [-39.512_9, -0.619_8, 0.103_5],
         [-36.326_7, -3.543_3, -2.849_2],
     );
-    /// Radius θ6 [deg]: mean, cos_1..3, sin_1..3.
+    /// Radius θ6 \[deg\]: mean, cos_1..3, sin_1..3.
     pub const RADIUS_DEG: (f64, [f64; 3], [f64; 3]) = (
         -60.521_1,
         [36.140_5, 5.153_6, 1.769_6],
         [-45.853_0, -4.716_3, 3.396_8],
     );
-    /// Phase φ_0 of the humerus fundamental, θ5 ≈ mean + A cos(φ − φ_0) [deg].
+    /// Phase φ_0 of the humerus fundamental, θ5 ≈ mean + A cos(φ − φ_0) \[deg\].
     pub const HUMERUS_PHASE_DEG: f64 = -137.405_7;
-    /// Three-axes feathering amplitude [deg]: α_f = −A_p sin(φ − φ_0), leading edge down in the
+    /// Three-axes feathering amplitude \[deg\]: α_f = −A_p sin(φ − φ_0), leading edge down in the
     /// downstroke (θ̇5 < 0) and up in the upstroke. 20° is a moderate value that keeps the
     /// effective angle of attack of the fast-moving distal wing closer to the linear range
     /// (the tip's plunge speed is ≈ 2 U in the paper case); chosen, not measured.
     pub const PITCH_AMPLITUDE_DEG: f64 = 20.0;
-    /// Three-axes distal sweep amplitude [deg]: ψ = (A_s/2)(1 − sin(φ − φ_0)), zero at
+    /// Three-axes distal sweep amplitude \[deg\]: ψ = (A_s/2)(1 − sin(φ − φ_0)), zero at
     /// mid-downstroke (extended wing) and A_s at mid-upstroke (hand wing swept back), after
     /// the observation that bats extend the wing in the downstroke and sharply retract it in the
     /// upstroke (Tian et al. 2006, DESIGN.md §9). Chosen, not measured.
@@ -249,7 +249,7 @@ pub mod presets {
     pub fn radius() -> FourierSeries {
         series(RADIUS_DEG)
     }
-    /// `offset − amplitude sin(φ − φ_0)` as a Fourier series [rad].
+    /// `offset − amplitude sin(φ − φ_0)` as a Fourier series \[rad\].
     fn lagged_sine(offset_deg: f64, amplitude_deg: f64) -> FourierSeries {
         let p0 = HUMERUS_PHASE_DEG.to_radians();
         let a = amplitude_deg.to_radians();
@@ -279,9 +279,9 @@ pub mod presets {
 /// The gait: frequency, phase offset and each wing's morphing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaitParams {
-    /// Flapping frequency f [Hz] (> 0).
+    /// Flapping frequency f \[Hz\] (> 0).
     pub frequency: f64,
-    /// Gait phase at t = 0, φ_0 [rad].
+    /// Gait phase at t = 0, φ_0 \[rad\].
     pub phase_offset: f64,
     pub left: Morphing,
     pub right: Morphing,
@@ -300,7 +300,7 @@ impl GaitParams {
     pub fn period(&self) -> f64 {
         1.0 / self.frequency
     }
-    /// Gait phase φ(t) [rad].
+    /// Gait phase φ(t) \[rad\].
     pub fn phase(&self, t: f64) -> f64 {
         2.0 * PI * self.frequency * t + self.phase_offset
     }
@@ -311,9 +311,9 @@ impl GaitParams {
 pub struct BodyParams {
     /// Forward speed U [m/s] (> 0).
     pub speed: f64,
-    /// Pitch attitude (angle of attack of the body x-axis) [rad].
+    /// Pitch attitude (angle of attack of the body x-axis) \[rad\].
     pub pitch: f64,
-    /// Heave amplitude A [m]: z = A sin φ.
+    /// Heave amplitude A \[m\]: z = A sin φ.
     pub heave_amplitude: f64,
 }
 
@@ -331,14 +331,14 @@ impl Default for BodyParams {
 /// element edge (len n + 1).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct WingState {
-    /// Time [s] and gait phase [rad].
+    /// Time \[s\] and gait phase \[rad\].
     pub t: f64,
     pub phase: f64,
     pub left: ShapeState,
     pub right: ShapeState,
-    /// Body origin (shoulder midpoint) p_b [m].
+    /// Body origin (shoulder midpoint) p_b \[m\].
     pub body_position: V3,
-    /// Quarter-chord, three-quarter-chord and mid-chord points of the elements [m].
+    /// Quarter-chord, three-quarter-chord and mid-chord points of the elements \[m\].
     pub quarter_chord: Vec<V3>,
     pub three_quarter_chord: Vec<V3>,
     pub mid_chord: Vec<V3>,
@@ -350,7 +350,7 @@ pub struct WingState {
     pub e_chord: Vec<V3>,
     pub e_span: Vec<V3>,
     pub normal: Vec<V3>,
-    /// Edge points: leading edge, quarter chord and trailing edge [m], len n + 1.
+    /// Edge points: leading edge, quarter chord and trailing edge \[m\], len n + 1.
     pub edge_leading: Vec<V3>,
     pub edge_quarter_chord: Vec<V3>,
     pub edge_trailing: Vec<V3>,

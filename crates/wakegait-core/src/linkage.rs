@@ -1,7 +1,7 @@
 //! Aerobat's Kinetic Sculpture linkage: humerus and radius angles from the crank angle
 //! (DESIGN.md §4, "embodied morphing").
 //!
-//! A planar, crank-driven chain of loops in body-(y outboard, z up) coordinates [mm]. With
+//! A planar, crank-driven chain of loops in body-(y outboard, z up) coordinates \[mm\]. With
 //! `e(φ) = (cos φ, sin φ)` and `R(φ)` the 2-D rotation, the loop-closure equations are
 //!
 //! 1. `P1 + L1 e(θ1) + L2a e(θ2) = P5 + R(θ5 − α3)(−L3b, L3c)`
@@ -26,7 +26,7 @@ use crate::NumericalError;
 
 type V2 = [f64; 2];
 
-/// Link lengths [mm], ground pivots [mm] and the humerus bend [rad] of the linkage.
+/// Link lengths \[mm\], ground pivots \[mm\] and the humerus bend \[rad\] of the linkage.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkageParams {
     pub l1: f64,
@@ -47,7 +47,7 @@ pub struct LinkageParams {
     pub p1: V2,
     pub p5: V2,
     pub p8: V2,
-    /// Humerus bend α3 [rad].
+    /// Humerus bend α3 \[rad\].
     pub alpha3: f64,
     /// Assembly branch (+1 or −1) of loops 1, 2, 3.
     pub branches: [f64; 3],
@@ -84,10 +84,10 @@ impl Default for LinkageParams {
 /// Branches that reproduce the reference solution of DESIGN.md §4.
 pub const DEFAULT_BRANCHES: [f64; 3] = [1.0, 1.0, 1.0];
 
-/// All loop angles [rad] and their rates [rad/s] at one crank angle.
+/// All loop angles \[rad\] and their rates [rad/s] at one crank angle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LinkageState {
-    /// θ1 (crank), θ2, θ3, θ5 (humerus), θ6 (radius), θ8, θ9 [rad].
+    /// θ1 (crank), θ2, θ3, θ5 (humerus), θ6 (radius), θ8, θ9 \[rad\].
     pub theta1: f64,
     pub theta2: f64,
     pub theta3: f64,
@@ -158,7 +158,7 @@ fn solve2(c1: V2, c2: V2, rhs: V2) -> Option<(f64, f64)> {
 }
 
 impl LinkageParams {
-    /// Solves the three loops at crank angle `crank` [rad] with crank rate `crank_rate` [rad/s].
+    /// Solves the three loops at crank angle `crank` \[rad\] with crank rate `crank_rate` [rad/s].
     pub fn solve(&self, crank: f64, crank_rate: f64) -> Result<LinkageState, NumericalError> {
         let open = |loop_index| NumericalError::LinkageOpen {
             crank_deg: crank.to_degrees(),

@@ -1,14 +1,17 @@
 //! Time marching of the wing (ULLT + Wagner) and its wake over gait cycles (DESIGN.md §5, §6).
 //!
-//! Each step m (t_{m−1} → t_m = m Δt):
-//! 1. free wake: induced velocity at every wake point from the lattice at t_{m−1};
+//! Each step m (t_{m−1} → t_m = m Δt), with the wake time step k = `wake.shed_interval`
+//! (1 = every step; see [`crate::wake`]):
+//! 1. free wake, when m − 1 is a multiple of k: induced velocity at every moving wake point
+//!    from the lattice at t_{m−1} (mirrored for a symmetric gait; per-segment cores with core
+//!    growth; reused from a snapshot taken at t_{m−1});
 //! 2. aerodynamic state ξ = (Γ, λ) advanced by classical RK4 in [`stable_substeps`] equal
 //!    sub-steps (kinematic inputs exact at t_{m−1}, t_{m−1} + Δt/2, t_m with one sub-step; from
 //!    the cubic through the exact kinematics at t_{m−1} + {0, ⅓, ⅔, 1} Δt with several);
 //! 3. loads at t_m (added mass uses dw_mid/dt from a centred difference of the analytic normal
 //!    velocity, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸ relative, far below the model error);
-//! 4. wake points moved to t_m (Adams–Bashforth 2 for a free wake), then a new row is shed from
-//!    the trailing edge at t_m with Γ(t_m).
+//! 4. when m is a multiple of k: wake points moved to t_m (Adams–Bashforth 2 over k Δt for a
+//!    free wake), then a new row is shed from the trailing edge at t_m with Γ(t_m).
 //!
 //! Initial condition: ξ = 0 at t = 0 (impulsive start), which is what the Wagner
 //! verification needs; for gaits, transient cycles are discarded by the caller's averages.
@@ -28,7 +31,7 @@ use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
 pub struct SolverParams {
     /// Blade elements over the whole span (even, ≥ 4).
     pub elements: usize,
-    /// Time step Δt [s] (> 0).
+    /// Time step Δt \[s\] (> 0).
     pub time_step: f64,
     /// Number of steps.
     pub steps: usize,
@@ -60,12 +63,12 @@ impl CaseParams {
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepRecord {
     pub step: usize,
-    /// Time [s] and gait phase [rad].
+    /// Time \[s\] and gait phase \[rad\].
     pub t: f64,
     pub phase: f64,
     pub left: ShapeState,
     pub right: ShapeState,
-    /// Total force [N] and moment about the body origin [N·m], inertial frame.
+    /// Total force \[N\] and moment about the body origin [N·m], inertial frame.
     pub force: V3,
     pub moment: V3,
     /// Γ_i [m²/s], len n.
@@ -117,13 +120,13 @@ impl SimulationResult {
         &self.records[n.saturating_sub(steps_per_cycle)..]
     }
 
-    /// Mean force over the last cycle [N].
+    /// Mean force over the last cycle \[N\].
     pub fn mean_force_last_cycle(&self, steps_per_cycle: usize) -> V3 {
         let r = self.last_cycle(steps_per_cycle);
         r.iter().fold(V3::zeros(), |a, x| a + x.force) / r.len().max(1) as f64
     }
 
-    /// Discrete reference area Σ c_i Δs_i [m²].
+    /// Discrete reference area Σ c_i Δs_i \[m²\].
     pub fn reference_area(&self) -> f64 {
         self.elements.area()
     }

@@ -9,7 +9,7 @@
 //! holds ring i with circulation `G_k[i]` = the circulation row k had when it was shed (the ring
 //! *behind* a point carries that point's shedding circulation); the bound strip R+1 between the
 //! newest row (trailing edge) and the quarter-chord line carries the current `Γ_i`. Ring i is
-//! traversed front[i+1] → front[i] → back[i] → back[i+1], so Γ > 0 puts the bound vortex along
+//! traversed `front[i+1] → front[i] → back[i] → back[i+1]`, so Γ > 0 puts the bound vortex along
 //! −e_s (lift for a wing flying +x, see [`crate::aero`]).
 //!
 //! **Merged edges.** Shared edges are single segments carrying the difference of their two
@@ -119,7 +119,7 @@ pub struct CoreGrowth {
 }
 
 impl CoreGrowth {
-    /// Core radius [m] at age `age` [s] of a core that started at `r0` [m].
+    /// Core radius \[m\] at age `age` \[s\] of a core that started at `r0` \[m\].
     pub fn radius(&self, r0: f64, age: f64) -> f64 {
         (r0 * r0
             + 4.0
@@ -171,7 +171,7 @@ impl Default for WakeParams {
 pub struct Wake {
     /// Points per row, n + 1.
     pub columns: usize,
-    /// Point positions [m], row-major (row r, column j at r·columns + j).
+    /// Point positions \[m\], row-major (row r, column j at r·columns + j).
     pub points: Vec<V3>,
     /// Circulation of each element when the row was shed [m²/s], row-major with n per row.
     pub row_gamma: Vec<f64>,
@@ -184,7 +184,7 @@ pub struct Wake {
 /// The wing's part of the lattice at one instant. Its trailing edge is the newest wake row
 /// (shed at this instant), so only the quarter-chord line is needed.
 pub struct BoundLattice<'a> {
-    /// Quarter-chord edge points [m], len n + 1.
+    /// Quarter-chord edge points \[m\], len n + 1.
     pub quarter_chord: &'a [V3],
     /// Γ_i [m²/s], len n.
     pub gamma: &'a [f64],
@@ -242,7 +242,7 @@ impl Wake {
     /// As [`Wake::segments`], with each segment's core radius grown with its age (see
     /// [`CoreGrowth`]): a spanwise edge has the age of its row, a streamwise edge the mean age
     /// of its two rows, and the bound vortex (quarter chord) age 0. `step` is the current time
-    /// step, `time_step` Δt [s], `r0` the initial core radius [m].
+    /// step, `time_step` Δt \[s\], `r0` the initial core radius \[m\].
     pub fn segments_with_core_growth(
         &self,
         bound: Option<&BoundLattice>,
@@ -409,7 +409,7 @@ pub struct WakeStructure {
     pub rows: usize,
     /// Points per row (n + 1).
     pub columns: usize,
-    /// Positions relative to the body origin [m], row-major.
+    /// Positions relative to the body origin \[m\], row-major.
     pub points: Vec<V3>,
     /// Circulation of the ring behind each point (towards older rows) [m²/s], row-major;
     /// None for the last column (no ring) and for the oldest row of the whole wake.

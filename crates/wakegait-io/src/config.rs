@@ -237,7 +237,7 @@ pub struct RawCase {
 pub struct OutputOptions {
     pub figures: bool,
     pub vtk: bool,
-    /// VTK snapshot interval [steps].
+    /// VTK snapshot interval \[steps\].
     pub vtk_every: usize,
 }
 

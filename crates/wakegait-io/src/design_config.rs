@@ -20,7 +20,7 @@
 //!   `wakegait_core::design`;
 //! - `method` (default `"nelder-mead"`) and `max_evaluations` (default 150, 1..=100000);
 //! - `[design.variables]` (required): `name = [lower, upper]` with `lower < upper`, names from
-//!   `wakegait_core::design::DesignVariable::name` (`proximal_chord` [m], `distal_sweep_deg`,
+//!   `wakegait_core::design::DesignVariable::name` (`proximal_chord` \[m\], `distal_sweep_deg`,
 //!   `<humerus|radius|sweep|pitch>_<mean|amplitude|phase>_deg`, `linkage_scale` [-]);
 //! - grid: `grid_points` = one count for every variable or a table `{ name = count }`
 //!   (default ⌊max_evaluations^(1/k)⌋ per variable; the product may not exceed
@@ -32,7 +32,7 @@
 //!   `x_tolerance`, `population` (default 4 + ⌊3 ln k⌋) and `seed` (default 1).
 //!
 //! The wake file reader accepts the columns `row,col,x,y,z[,gamma]` in any order (other
-//! columns are ignored), integer `row`/`col` from 0, finite coordinates [m] and an empty or
+//! columns are ignored), integer `row`/`col` from 0, finite coordinates \[m\] and an empty or
 //! finite `gamma` [m²/s]; every (row, col) of the rectangle 0..R × 0..C must appear exactly
 //! once, with R, C ≥ 2.
 

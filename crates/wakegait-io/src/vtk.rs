@@ -93,7 +93,7 @@ impl DataArray {
 /// Points with polylines and polygons: a `.vtp` file.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PolyData {
-    /// Point positions [m], len = n_points.
+    /// Point positions \[m\], len = n_points.
     pub points: Vec<[f64; 3]>,
     /// Polygons, each a non-empty list of indices into `points`, in VTK winding order
     /// (counter-clockwise seen from the side the normal points to).
@@ -117,9 +117,9 @@ impl PolyData {
 /// A uniform rectilinear grid of points: a `.vti` file.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ImageData {
-    /// Position of point (0, 0, 0) [m].
+    /// Position of point (0, 0, 0) \[m\].
     pub origin: [f64; 3],
-    /// Distance between neighbouring points along x, y, z [m]; finite.
+    /// Distance between neighbouring points along x, y, z \[m\]; finite.
     pub spacing: [f64; 3],
     /// Points per axis `[nx, ny, nz]`, each ≥ 1 (use 1 for a 2-D slice).
     pub dims: [usize; 3],
@@ -144,7 +144,7 @@ impl ImageData {
 /// One dataset in a `.pvd` collection.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PvdEntry {
-    /// Simulation time of this dataset [s]; finite.
+    /// Simulation time of this dataset \[s\]; finite.
     pub time: f64,
     /// Path of the dataset file relative to the `.pvd` file.
     pub file: String,

@@ -3,7 +3,7 @@
 //!
 //! Why: plotters 0.3.7's `ab_glyph` text path places each glyph's ink at the pen position and
 //! drops the glyph's left side bearing, so a glyph with a wide bearing (`[`, `(`, `1`) sits too
-//! close to the previous one ("T[N]" instead of "T [N]"), and it truncates text widths to
+//! close to the previous one ("T\[N\]" instead of "T \[N\]"), and it truncates text widths to
 //! whole pixels. [`Canvas::text`](crate::canvas::Canvas) therefore lays out the string itself
 //! with these metrics and asks plotters to draw one glyph at a time at `pen + bearing`.
 

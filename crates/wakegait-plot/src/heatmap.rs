@@ -22,7 +22,7 @@ pub struct HeatMap {
     pub x_label: String,
     /// y-axis label with unit.
     pub y_label: String,
-    /// Colour bar label with unit, e.g. `"RMS lift error [N]"`.
+    /// Colour bar label with unit, e.g. `"RMS lift error \[N\]"`.
     pub colorbar_label: String,
     /// Cell centres along x, strictly increasing, len = nx ≥ 1.
     pub x: Vec<f64>,

@@ -42,7 +42,7 @@ pub struct Panel {
     /// x-axis label with unit, e.g. `"t/T [-]"`. Only the bottom panel's label is drawn (the
     /// x axis is shared); if it is empty, the first non-empty one is used.
     pub x_label: String,
-    /// y-axis label with unit, e.g. `"lift [N]"`.
+    /// y-axis label with unit, e.g. `"lift \[N\]"`.
     pub y_label: String,
     /// The curves; at least one.
     pub series: Vec<Series>,
