@@ -185,6 +185,16 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         "40 elements, 100 steps/cycle, 3 cycles",
         format!("{:.1} ms", t * 1e3),
     );
+    // One free-wake cycle from rest, a row every step and every 2 steps (mirror, f32).
+    for k in [1, 2] {
+        let extra = format!("shed_every_steps = {k}\nprecision = \"f32\"\n");
+        let (t, _) = time_case(&paper_case_with(40, 100, 1, "free", &extra), 1)?;
+        row(
+            &format!("one free-wake cycle of the paper case, a row every {k} step(s), f32 sums"),
+            "40 elements, 100 steps/cycle, 1 cycle",
+            format!("{:.3} s", t),
+        );
+    }
     let cycles = if quick { 1 } else { 3 };
     for (label, extra) in [
         ("every point, a row every step", "symmetry = \"off\"\n"),
