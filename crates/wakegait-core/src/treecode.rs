@@ -199,6 +199,30 @@ impl Default for Summation {
     }
 }
 
+impl Summation {
+    /// Treecode parameters if a sum of `n_segments` × `n_targets` interactions is to use the
+    /// treecode, `None` for direct summation. `auto_scale` multiplies the `Auto` threshold (1
+    /// for the f64 direct kernel; a faster direct kernel moves the break-even up).
+    pub fn tree_for(
+        &self,
+        n_segments: usize,
+        n_targets: usize,
+        auto_scale: f64,
+    ) -> Option<TreecodeParams> {
+        match *self {
+            Summation::Direct => None,
+            Summation::Treecode(p) => Some(p),
+            Summation::Auto {
+                min_interactions,
+                tree,
+            } => {
+                let n = n_segments as f64 * n_targets as f64;
+                (n >= min_interactions * auto_scale).then_some(tree)
+            }
+        }
+    }
+}
+
 /// Velocity \[m/s\] at every target induced by all segments with the chosen summation;
 /// `out` has `targets.len()` entries and is overwritten. Parallel over targets with rayon's
 /// current pool; results do not depend on the number of threads.
@@ -209,18 +233,7 @@ pub fn induced_velocity_summed(
     summation: &Summation,
     out: &mut [[f64; 3]],
 ) {
-    let params = match *summation {
-        Summation::Direct => None,
-        Summation::Treecode(p) => Some(p),
-        Summation::Auto {
-            min_interactions,
-            tree,
-        } => {
-            let n = segments.len() as f64 * targets.len() as f64;
-            (n >= min_interactions).then_some(tree)
-        }
-    };
-    match params {
+    match summation.tree_for(segments.len(), targets.len(), 1.0) {
         Some(p) => {
             induced_velocity_treecode(segments, targets, core, &p, out);
         }

@@ -352,15 +352,11 @@ impl Wake {
             }
         }
         let mut out = vec![[0.0; 3]; targets.len()];
-        let interactions = segments.len() as f64 * targets.len() as f64;
         let direct_f32 = params.precision == Precision::F32
-            && match params.summation {
-                Summation::Direct => true,
-                Summation::Treecode(_) => false,
-                Summation::Auto {
-                    min_interactions, ..
-                } => interactions < min_interactions * F32_AUTO_THRESHOLD_FACTOR,
-            };
+            && params
+                .summation
+                .tree_for(segments.len(), targets.len(), F32_AUTO_THRESHOLD_FACTOR)
+                .is_none();
         if direct_f32 {
             induced_velocity_f32(segments, &targets, params.core, &mut out);
         } else {

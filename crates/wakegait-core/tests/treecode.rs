@@ -214,6 +214,22 @@ fn summation_modes_dispatch_as_documented() {
         tree, direct,
         "the treecode path should differ in round-off at least"
     );
+    // The threshold scale (used by the f32 free wake): Auto at exactly n switches to the tree
+    // at scale 1 and stays direct at any larger scale.
+    let auto = Summation::Auto {
+        min_interactions: n,
+        tree: tree_p,
+    };
+    assert_eq!(auto.tree_for(segs.len(), pts.len(), 1.0), Some(tree_p));
+    assert_eq!(auto.tree_for(segs.len(), pts.len(), 100.0), None);
+    assert_eq!(
+        Summation::Direct.tree_for(segs.len(), pts.len(), 1e-9),
+        None
+    );
+    assert_eq!(
+        Summation::Treecode(tree_p).tree_for(segs.len(), pts.len(), 1e9),
+        Some(tree_p)
+    );
     // Not a usable tolerance → direct summation.
     for tol in [f64::NAN, 0.0, -1.0, 1e-13] {
         assert_eq!(

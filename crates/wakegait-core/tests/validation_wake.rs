@@ -74,8 +74,17 @@ fn vortex_lines_do_not_end_at_lattice_nodes() {
     // Kelvin/Helmholtz on the lattice: at every node the circulation flowing in equals the
     // circulation flowing out (each merged edge is the difference of its two rings, so the
     // ring sums telescope). Tolerance: round-off of a handful of additions, 1e-12 of max |Γ|.
-    let r = simulate(&flapping_case(WakeMode::Free), &mut |_| {}).unwrap();
-    let segs = final_lattice(&r);
+    // Also with a wake time step of 3 steps, ending between sheds (step 47, last row shed at
+    // 45): the bound ring then reaches back from the quarter chord to that row.
+    let mut between = flapping_case(WakeMode::Free);
+    between.wake.shed_interval = 3;
+    between.solver.steps = 47;
+    for case in [flapping_case(WakeMode::Free), between] {
+        check_node_balance(&final_lattice(&simulate(&case, &mut |_| {}).unwrap()));
+    }
+}
+
+fn check_node_balance(segs: &Segments) {
     let mut balance: HashMap<[i64; 3], f64> = HashMap::new();
     let mut scale: f64 = 0.0;
     for s in 0..segs.len() {

@@ -1131,3 +1131,18 @@ fn rendering_is_deterministic() {
     assert!(a == b, "same scene, different bytes");
     assert!(line_chart(&cycle_chart()).unwrap() == line_chart(&cycle_chart()).unwrap());
 }
+
+#[test]
+fn scene_does_not_depend_on_the_thread_count() {
+    // The rasterizer replays its operations on image bands in parallel; every pixel sees the
+    // same operations in the same order, so 1 thread and the default pool give the same bytes
+    // (the wake example has translucent and opaque meshes and polylines).
+    let scene = wake_scene();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let serial = one.install(|| render_scene(&scene).expect("scene"));
+    let parallel = render_scene(&scene).expect("scene");
+    assert!(serial == parallel, "images differ between thread counts");
+}
