@@ -23,9 +23,12 @@
 //! root are the midpoint of the two wings' root points (on y = 0 for a symmetric gait). The
 //! elements' own points are never at the root, so the loads do not depend on this choice.
 //!
-//! **Body** (DESIGN.md §2, §8): flies at constant speed U along inertial +x with fixed pitch
-//! attitude (`R_b = R_y(−pitch)`, nose up positive) and an optional heave `z = A sin φ`:
-//! `r_I = p_b + R_b r_B`, `v_I = ṗ_b + R_b ṙ_B`; the air is still, `V_rel = −v_I`.
+//! **Body** (DESIGN.md §2, §8): in the constrained mode ([`BodyParams`]) it flies at constant
+//! speed U along inertial +x with fixed pitch attitude (`R_b = R_y(−pitch)`, nose up positive)
+//! and an optional heave `z = A sin φ`; in free flight any [`BodyState`] (position, attitude,
+//! velocity, body-frame rate ω_B) is given per evaluation ([`Kinematics::evaluate_with_body`]):
+//! `r_I = p_b + R_b r_B`, `v_I = ṗ_b + R_b (ω_B × r_B + ṙ_B)`; the air is still, `V_rel = −v_I`.
+//! Segment frames for the body's inertia come from [`segment_frames`] only.
 //!
 //! **Frames per element**: chord direction `e_c` (towards the leading edge), span direction
 //! `e_s` along increasing arc length s (right tip → left tip on both wings), normal
@@ -317,6 +320,109 @@ pub struct BodyParams {
     pub heave_amplitude: f64,
 }
 
+impl BodyParams {
+    /// The prescribed body state at time `t` and gait phase `phase` advancing at
+    /// `phase_rate` = 2πf: p_b = (U t, 0, A sin φ), R = R_y(−pitch), no rotation rate.
+    pub fn state(&self, t: f64, phase: f64, phase_rate: f64) -> BodyState {
+        let (rb, _) = rot_y(-self.pitch);
+        let (u, a) = (self.speed, self.heave_amplitude);
+        BodyState {
+            position: V3::new(u * t, 0.0, a * phase.sin()),
+            attitude: rb,
+            velocity: V3::new(u, 0.0, a * phase_rate * phase.cos()),
+            angular_velocity: V3::zeros(),
+        }
+    }
+}
+
+/// The body's state at one instant (DESIGN.md §2, §8): what the free-flight dynamics
+/// ([`crate::dynamics`]) integrates and what the constrained mode prescribes
+/// ([`BodyParams::state`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyState {
+    /// Body origin (shoulder midpoint) p_b, inertial frame \[m\].
+    pub position: V3,
+    /// Body-to-inertial rotation R(q_E).
+    pub attitude: Matrix3<f64>,
+    /// Velocity of the body origin ṗ_b, inertial frame [m/s].
+    pub velocity: V3,
+    /// Angular velocity ω_B, body frame [rad/s] (Ṙ = R \[ω_B\]×).
+    pub angular_velocity: V3,
+}
+
+impl Default for BodyState {
+    fn default() -> Self {
+        Self {
+            position: V3::zeros(),
+            attitude: Matrix3::identity(),
+            velocity: V3::zeros(),
+            angular_velocity: V3::zeros(),
+        }
+    }
+}
+
+/// A rigid wing segment's frame in the body frame: a material point with segment coordinates
+/// q (flat-segment coordinates of [`crate::geometry`], offset so that the segment's joint is at
+/// q = 0) is at `origin + rotation · q`.
+///
+/// For the right wing the frame is the mirror image `M = diag(1, −1, 1)` of a left wing driven
+/// by the right wing's shape variables: `origin = M o`, `rotation = M R M` (a proper rotation),
+/// so its segment coordinates are mirrored too (q' = M q): a mass property given for the left
+/// wing (centre of mass c, inertia I) is `M c`, `M I M` on the right wing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentFrame {
+    /// Joint (segment origin) in the body frame \[m\].
+    pub origin: V3,
+    /// Segment-to-body rotation.
+    pub rotation: Matrix3<f64>,
+    /// Rate of the origin in the body frame [m/s].
+    pub origin_rate: V3,
+    /// Angular velocity of the segment relative to the body, body frame [rad/s]
+    /// (`Ṙ = [ω]× R`).
+    pub angular_velocity: V3,
+}
+
+/// The frames of the proximal and distal segments of one wing for shape `shape`
+/// (DESIGN.md §4): the single place the body dynamics reads the wing pose from.
+///
+/// Rates are analytic (product rule on the rotation chain). Accelerations are not needed: the
+/// free-flight dynamics integrates momenta ([`crate::dynamics`]), whose equations contain only
+/// positions and velocities of the segments.
+pub fn segment_frames(shape: &ShapeState, proximal_span: f64, side: Side) -> [SegmentFrame; 2] {
+    let pose = WingPose::new(shape, proximal_span);
+    let axial = |r: &Matrix3<f64>, r_dot: &Matrix3<f64>| {
+        let w = r_dot * r.transpose();
+        V3::new(0.5 * (w[(2, 1)] - w[(1, 2)]), 0.5 * (w[(0, 2)] - w[(2, 0)]), 0.5 * (w[(1, 0)] - w[(0, 1)]))
+    };
+    let frames = [
+        SegmentFrame {
+            origin: V3::zeros(),
+            rotation: pose.rp,
+            origin_rate: V3::zeros(),
+            angular_velocity: axial(&pose.rp, &pose.rp_dot),
+        },
+        SegmentFrame {
+            origin: pose.wrist,
+            rotation: pose.rd,
+            origin_rate: pose.wrist_dot,
+            angular_velocity: axial(&pose.rd, &pose.rd_dot),
+        },
+    ];
+    match side {
+        Side::Left => frames,
+        Side::Right => {
+            let m = Matrix3::from_diagonal(&V3::new(1.0, -1.0, 1.0));
+            frames.map(|f| SegmentFrame {
+                origin: mirror(f.origin),
+                rotation: m * f.rotation * m,
+                origin_rate: mirror(f.origin_rate),
+                // An axial vector mirrors with det(M) = −1: ω' = −M ω.
+                angular_velocity: -mirror(f.angular_velocity),
+            })
+        }
+    }
+}
+
 impl Default for BodyParams {
     fn default() -> Self {
         Self {
@@ -468,16 +574,32 @@ impl Kinematics {
     ) -> Result<(), NumericalError> {
         let phase = self.gait.phase(t);
         let omega = 2.0 * PI * self.gait.frequency;
+        let body = self.body.state(t, phase, omega);
+        self.evaluate_with_body(t, detail, &body, state)
+    }
+
+    /// Fills `state` for time `t` with the body in state `body` (free flight, DESIGN.md §8):
+    /// `r_I = p_b + R r_B`, `v_I = ṗ_b + R(ω_B × r_B + ṙ_B)`. With ω_B = 0 the arithmetic is
+    /// exactly that of the prescribed body (the constrained mode is unchanged bit for bit).
+    pub fn evaluate_with_body(
+        &self,
+        t: f64,
+        detail: Detail,
+        body: &BodyState,
+        state: &mut WingState,
+    ) -> Result<(), NumericalError> {
+        let phase = self.gait.phase(t);
+        let omega = 2.0 * PI * self.gait.frequency;
         let left = self.gait.left.shape(phase, omega)?;
         let right = self.gait.right.shape(phase, omega)?;
         let lp = self.wing.params.proximal_span;
         let pose_l = WingPose::new(&left, lp);
         let pose_r = WingPose::new(&right, lp);
-        let (rb, _) = rot_y(-self.body.pitch);
-        let u = self.body.speed;
-        let a = self.body.heave_amplitude;
-        let pb = V3::new(u * t, 0.0, a * phase.sin());
-        let vb = V3::new(u, 0.0, a * omega * phase.cos());
+        let rb = body.attitude;
+        let pb = body.position;
+        let vb = body.velocity;
+        let wb = body.angular_velocity;
+        let rotating = wb != V3::zeros();
 
         // Inertial position and relative air velocity of a point, and the element frame.
         let point = |sec: &Section, fraction: f64| -> (V3, V3) {
@@ -492,6 +614,7 @@ impl Kinematics {
             } else {
                 (mirror(p), mirror(v))
             };
+            let v = if rotating { wb.cross(&p) + v } else { v };
             (pb + rb * p, -(vb + rb * v))
         };
         let n = self.elements.n;
