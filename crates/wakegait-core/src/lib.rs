@@ -13,6 +13,7 @@
 //! | [`treecode`] | fast summation of the kernels (§6) |
 //! | [`wake`] | vortex-ring lattice, shedding and wake motion (§6) |
 //! | [`simulation`] | time marching of wing + wake over gait cycles |
+//! | [`dynamics`] | free flight: body dynamics with the wings' inertia, primer (§8) |
 //! | [`field`] | velocity and vorticity on points and grids (§7) |
 //! | [`isosurface`] | marching cubes on grid fields (§7) |
 //! | [`metrics`] | shed vortex strength per half-stroke (§12) |
@@ -22,6 +23,7 @@ pub mod aero;
 pub mod biot_savart;
 pub mod biot_savart_f32;
 pub mod design;
+pub mod dynamics;
 pub mod error;
 pub mod field;
 pub mod geometry;

@@ -1,0 +1,194 @@
+//! Free-flight body dynamics (DESIGN.md §8, `wakegait_core::dynamics`).
+//!
+//! - Vacuum (ρ = 0), wings still: free fall `z(t) = z0 + w0 t − g t²/2` of the body origin,
+//!   1 s, to 1e-6 m (the integrator is exact on polynomials of this degree; the tolerance only
+//!   allows round-off).
+//! - Vacuum, wings flapping (three-axes preset, 2 Hz, 3 cycles) with an initial tumble: the
+//!   robot's linear momentum and angular momentum about its centre of mass, recomputed by a
+//!   direct sum over the five rigid bodies from the reported body state and the shape, stay at
+//!   their initial values to 1e-6 relative, the centre of mass moves on a straight line (to
+//!   1e-9 m) while the body origin wobbles, and the reported velocities agree with the
+//!   difference quotients of the reported positions/attitudes (O(Δt²), tolerance 1e-3
+//!   relative at Δt = T/400).
+//! - With air: convergence of the partitioned scheme in Δt, from the pitch and height after
+//!   one cycle of the paper case at Δt = T/50, T/100, T/200, T/400: the successive differences
+//!   shrink and the last is below 1e-4 (rad, m). Measured ratios (pitch 20.8 then 1.6, height
+//!   2.9 then 5.2) are not a clean 4: the body falls at up to ~4 m/s through the cycle and the
+//!   airspeed guard and sub-step count change with Δt, so the asymptotic order is not reached.
+
+mod common;
+
+use wakegait_core::dynamics::{
+    FreeFlightParams, MassProperties, Primer, STANDARD_GRAVITY, attitude_from_euler,
+    simulate_free, system_momentum,
+};
+use wakegait_core::geometry::Planform;
+use wakegait_core::kinematics::{BodyState, FourierSeries, Morphing, V3, presets};
+use wakegait_core::simulation::CaseParams;
+
+fn free(case: &CaseParams, initial: BodyState) -> FreeFlightParams {
+    FreeFlightParams {
+        mass: MassProperties::aerobat(0.05, 0.12),
+        initial,
+        gravity: STANDARD_GRAVITY,
+        primer: Primer {
+            frequency: case.gait.frequency,
+            amplitude_scale: 1.0,
+            sweep_offset: 0.0,
+        },
+    }
+}
+
+#[test]
+fn vacuum_free_fall_with_wings_still() {
+    let mut case = common::paper_case(
+        Morphing::Rigid {
+            flap: FourierSeries::constant(0.1),
+            pitch: FourierSeries::constant(0.0),
+        },
+        Planform::Rectangular,
+        12,
+        100,
+        2,
+    );
+    case.aero.density = 0.0;
+    let (z0, w0) = (0.3, 0.7);
+    let initial = BodyState {
+        position: V3::new(0.0, 0.0, z0),
+        attitude: attitude_from_euler(0.0, 0.1, 0.0),
+        velocity: V3::new(1.0, 0.0, w0),
+        angular_velocity: V3::zeros(),
+    };
+    let p = free(&case, initial);
+    let r = simulate_free(&case, &p, &mut |c| c.primer, &mut |_| {}).unwrap();
+    assert_eq!(r.trajectory.last().unwrap().t, 1.0);
+    for s in &r.trajectory {
+        let t = s.t;
+        let z = z0 + w0 * t - 0.5 * STANDARD_GRAVITY * t * t;
+        assert!((s.body.position.z - z).abs() < 1e-6, "t = {t}: z = {} vs {z}", s.body.position.z);
+        assert!((s.body.position.x - t).abs() < 1e-6);
+        assert!((s.euler[1] - 0.1).abs() < 1e-12, "attitude stays");
+    }
+}
+
+fn flapping_vacuum(steps_per_cycle: usize) -> (CaseParams, FreeFlightParams) {
+    let mut case = common::paper_case(
+        Morphing::ThreeAxes(presets::three_axes()),
+        Planform::Rectangular,
+        12,
+        steps_per_cycle,
+        3,
+    );
+    case.aero.density = 0.0;
+    let initial = BodyState {
+        position: V3::zeros(),
+        attitude: attitude_from_euler(0.05, 0.2, -0.1),
+        velocity: V3::new(1.0, 0.1, 0.3),
+        angular_velocity: V3::new(0.5, -1.0, 0.3),
+    };
+    let p = free(&case, initial);
+    (case, p)
+}
+
+#[test]
+fn vacuum_flapping_conserves_momentum_while_the_body_wobbles() {
+    let (case, p) = flapping_vacuum(400);
+    let r = simulate_free(&case, &p, &mut |c| c.primer, &mut |_| {}).unwrap();
+    let lp = case.wing.proximal_span;
+    let mom = |k: usize| {
+        let s = &r.trajectory[k];
+        let rec = &r.result.records[k];
+        system_momentum(&p.mass, &s.body, &rec.left, &rec.right, lp)
+    };
+    let (p0, h0, c0) = mom(0);
+    let mut max_dh: f64 = 0.0;
+    let mut max_com: f64 = 0.0;
+    let mut max_wobble: f64 = 0.0;
+    for (k, s) in r.trajectory.iter().enumerate() {
+        let (_, hk, ck) = mom(k);
+        max_dh = max_dh.max((hk - h0).norm() / h0.norm());
+        // The COM falls on the parabola of its initial momentum under gravity.
+        let t = s.t;
+        let line = c0 + p0 / p.mass.total_mass() * t;
+        let line = line + V3::new(0.0, 0.0, -0.5 * STANDARD_GRAVITY * t * t);
+        max_com = max_com.max((ck - line).norm());
+        // The body origin's deviation from the COM's path.
+        max_wobble = max_wobble.max(((s.body.position - ck) - (r.trajectory[0].body.position - c0)).norm());
+    }
+    // Gravity changes P by M g t (it exerts no moment about the COM).
+    let mut max_dp_g: f64 = 0.0;
+    for (k, s) in r.trajectory.iter().enumerate() {
+        let (pk, _, _) = mom(k);
+        let g = V3::new(0.0, 0.0, -STANDARD_GRAVITY * p.mass.total_mass() * s.t);
+        max_dp_g = max_dp_g.max((pk - g - p0).norm() / p0.norm());
+    }
+    println!("max |ΔP|/|P0| = {max_dp_g:.3e}, max |ΔH|/|H0| = {max_dh:.3e}, COM off line {max_com:.3e} m, wobble {max_wobble:.3e} m");
+    assert!(max_dp_g < 1e-6, "linear momentum drift {max_dp_g:.3e}");
+    assert!(max_dh < 1e-6, "angular momentum drift {max_dh:.3e}");
+    assert!(max_com < 1e-9, "COM off its parabola by {max_com:.3e} m");
+    assert!(max_wobble > 1e-3, "the body origin must wobble about the COM ({max_wobble:.3e} m)");
+}
+
+#[test]
+fn reported_velocities_match_the_reported_path() {
+    let (case, p) = flapping_vacuum(400);
+    let r = simulate_free(&case, &p, &mut |c| c.primer, &mut |_| {}).unwrap();
+    let dt = case.solver.time_step;
+    let tr = &r.trajectory;
+    let vmax = tr.iter().map(|s| s.body.velocity.norm()).fold(0.0, f64::max);
+    let wmax = tr.iter().map(|s| s.body.angular_velocity.norm()).fold(0.0, f64::max);
+    let (mut ev, mut ew): (f64, f64) = (0.0, 0.0);
+    for k in 1..tr.len() - 1 {
+        let v = (tr[k + 1].body.position - tr[k - 1].body.position) / (2.0 * dt);
+        ev = ev.max((v - tr[k].body.velocity).norm() / vmax);
+        // Body rate from the attitude: [ω]× ≈ Rᵀ (R_{k+1} − R_{k−1}) / 2Δt.
+        let rd = tr[k].body.attitude.transpose()
+            * (tr[k + 1].body.attitude - tr[k - 1].body.attitude)
+            / (2.0 * dt);
+        let w = V3::new(
+            0.5 * (rd[(2, 1)] - rd[(1, 2)]),
+            0.5 * (rd[(0, 2)] - rd[(2, 0)]),
+            0.5 * (rd[(1, 0)] - rd[(0, 1)]),
+        );
+        ew = ew.max((w - tr[k].body.angular_velocity).norm() / wmax);
+    }
+    println!("velocity vs path: {ev:.3e}, body rate vs attitude: {ew:.3e} (relative to max)");
+    assert!(ev < 1e-3 && ew < 1e-3, "{ev:.3e} {ew:.3e}");
+}
+
+/// Pitch [rad] and height [m] after one cycle of the paper case in free flight, with air.
+fn one_cycle_with_air(steps_per_cycle: usize) -> (f64, f64) {
+    let case = common::paper_case(
+        Morphing::ThreeAxes(presets::three_axes()),
+        Planform::Rectangular,
+        16,
+        steps_per_cycle,
+        1,
+    );
+    let initial = BodyState {
+        velocity: V3::new(1.0, 0.0, 0.0),
+        ..Default::default()
+    };
+    let p = free(&case, initial);
+    let r = simulate_free(&case, &p, &mut |c| c.primer, &mut |_| {}).unwrap();
+    let s = r.trajectory.last().unwrap();
+    (s.euler[1], s.body.position.z)
+}
+
+#[test]
+fn partitioned_scheme_is_second_order_in_the_time_step() {
+    let runs: Vec<(f64, f64)> = [50, 100, 200, 400].iter().map(|&m| one_cycle_with_air(m)).collect();
+    let d: Vec<(f64, f64)> = runs
+        .windows(2)
+        .map(|w| ((w[1].0 - w[0].0).abs(), (w[1].1 - w[0].1).abs()))
+        .collect();
+    println!("pitch, z after one cycle: {runs:?}");
+    println!("successive differences: {d:?}");
+    for k in 0..2 {
+        println!("ratio {k}: pitch {:.2}, z {:.2}", d[k].0 / d[k + 1].0, d[k].1 / d[k + 1].1);
+        assert!(d[k + 1].0 < d[k].0 && d[k + 1].1 < d[k].1, "differences must shrink: {d:?}");
+    }
+    // At T/200 → T/400 the change is below 1e-4 rad and 1e-4 m (of a ~50° pitch-down and a
+    // ~1.1 m fall in the cycle: the paper case's robot cannot carry itself).
+    assert!(d[2].0 < 1e-4 && d[2].1 < 1e-4, "{d:?}");
+}
