@@ -129,7 +129,7 @@ impl MassProperties {
         let rod = |m: f64, l: f64| V3::new(m * l * l / 12.0, 0.0, m * l * l / 12.0);
         Self {
             body_mass: mb,
-            body_com: V3::zeros(),
+            body_com: V3::new(-0.0375, 0.0, 0.0),
             body_inertia: V3::new(
                 box_inertia(mb, ly, lz),
                 box_inertia(mb, lx, lz),

@@ -14,6 +14,7 @@
 //! | [`wake`] | vortex-ring lattice, shedding and wake motion (§6) |
 //! | [`simulation`] | time marching of wing + wake over gait cycles |
 //! | [`dynamics`] | free flight: body dynamics with the wings' inertia, primer (§8) |
+//! | [`trim`] | periodic equilibrium of level flight (§8) |
 //! | [`field`] | velocity and vorticity on points and grids (§7) |
 //! | [`isosurface`] | marching cubes on grid fields (§7) |
 //! | [`metrics`] | shed vortex strength per half-stroke (§12) |
@@ -33,6 +34,7 @@ pub mod linkage;
 pub mod metrics;
 pub mod simulation;
 pub mod treecode;
+pub mod trim;
 pub mod wake;
 
 pub use error::{NumericalError, ParamError};
