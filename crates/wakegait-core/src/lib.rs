@@ -15,6 +15,7 @@
 //! | [`simulation`] | time marching of wing + wake over gait cycles |
 //! | [`dynamics`] | free flight: body dynamics with the wings' inertia, primer (§8) |
 //! | [`trim`] | periodic equilibrium of level flight (§8) |
+//! | [`governor`] | reference governor of the primer, cycle by cycle (§8) |
 //! | [`field`] | velocity and vorticity on points and grids (§7) |
 //! | [`isosurface`] | marching cubes on grid fields (§7) |
 //! | [`metrics`] | shed vortex strength per half-stroke (§12) |
@@ -28,6 +29,7 @@ pub mod dynamics;
 pub mod error;
 pub mod field;
 pub mod geometry;
+pub mod governor;
 pub mod isosurface;
 pub mod kinematics;
 pub mod linkage;
