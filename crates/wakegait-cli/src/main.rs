@@ -7,6 +7,7 @@ mod design;
 mod figures;
 mod post;
 mod run;
+mod trim;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -53,6 +54,13 @@ enum Command {
         /// Continue an interrupted search from DIR/evaluations.csv.
         #[arg(long)]
         resume: bool,
+    },
+    /// Trim: the periodic equilibrium of level flight at the case's speed (trim.json per case).
+    Trim {
+        case: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out-trim")]
+        out: PathBuf,
     },
     /// Time the kernels, one gait cycle and one design evaluation.
     Bench {
@@ -122,6 +130,7 @@ fn main() -> ExitCode {
         Command::Check { case } => check(&case),
         Command::Design { case, out, resume } => design::design(&case, &out, resume),
         Command::Bench { quick } => bench::bench(quick),
+        Command::Trim { case, out } => trim::trim_command(&case, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

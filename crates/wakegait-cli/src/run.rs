@@ -53,7 +53,11 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         case.params.snapshot_steps.sort_unstable();
         case.params.snapshot_steps.dedup();
         let case = &case;
-        let result = simulate_with_progress(case, k, cases.len())?;
+        let free = crate::trim::run_free(case)?;
+        let result = match &free {
+            Some((f, _)) => f.result.clone(),
+            None => simulate_with_progress(case, k, cases.len())?,
+        };
         let sim_time = started.elapsed().as_secs_f64();
         let dir = out.join(&case.name);
         let wake = (case.params.wake.mode != WakeMode::Off).then(|| {
@@ -88,6 +92,10 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
             post_time = t.elapsed().as_secs_f64();
         }
         let mut summary = results::case_summary(case, &result, started.elapsed().as_secs_f64());
+        if let Some((f, extra)) = &free {
+            crate::trim::write_free_outputs(&dir, case, f)?;
+            summary["free_flight"] = extra.clone();
+        }
         summary["simulation_time_s"] = json!(sim_time);
         summary["postprocessing_time_s"] = json!(post_time);
         summary["downstroke_vortex_strength"] = json!(strengths.downstroke);

@@ -389,6 +389,16 @@ impl Primer {
     }
 }
 
+/// `flight.dynamics`: the body prescribed (today's behaviour) or integrated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FlightDynamics {
+    /// Constant speed and attitude ([`crate::kinematics::BodyParams`]); the default.
+    #[default]
+    Constrained,
+    /// The body state integrated by [`simulate_free`].
+    Free,
+}
+
 /// Everything free flight adds to a [`CaseParams`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct FreeFlightParams {
@@ -795,7 +805,13 @@ pub fn simulate_free(
     let steps = case.solver.steps;
     let n = elements.n;
     let ll = LiftingLine::new(&elements, case.aero);
-    let mut primer = free.primer;
+    // The policy sets the first cycle's primer too (from the initial state).
+    let mut primer = policy(&CycleStart {
+        cycle: 0,
+        t: 0.0,
+        body: free.initial,
+        primer: free.primer,
+    });
     let mut gait = primer.apply(&case.gait)?;
     let mut kin = Kinematics {
         wing,

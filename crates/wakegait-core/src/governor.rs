@@ -42,6 +42,10 @@ pub struct GovernorParams {
     pub upper: Primer,
     /// Prediction horizon \[cycles\] (≥ 1).
     pub horizon_cycles: usize,
+    /// Fraction of each band's half-width kept as a margin in the prediction (0 ≤ · < 1):
+    /// constraint tightening for the averaged model's error (as in robust reference
+    /// governors, Garone et al. 2017 §5).
+    pub tightening: f64,
 }
 
 /// The linearized cycle-averaged model around a trim point.
@@ -175,8 +179,17 @@ impl Governor {
                     .collect()
             })
             .collect();
-        // Half-spaces g·x ≤ b in scaled deviations x_i = (ω_i − ω*_i)/width_i.
-        let p = &self.params;
+        // Half-spaces g·x ≤ b in scaled deviations x_i = (ω_i − ω*_i)/width_i, on the bands
+        // tightened by `tightening` of their half-widths (a margin for the model's error).
+        let shrink = |b: (f64, f64)| {
+            let m = 0.5 * (b.1 - b.0) * self.params.tightening.clamp(0.0, 0.99);
+            (b.0 + m, b.1 - m)
+        };
+        let p = GovernorParams {
+            pitch_band: shrink(self.params.pitch_band),
+            sink_band: shrink(self.params.sink_band),
+            ..self.params
+        };
         let mut half: Vec<([f64; PRIMER_LEN], f64)> = Vec::new();
         for k in 0..base.len() {
             let gth: [f64; PRIMER_LEN] = std::array::from_fn(|i| if fixed[i] { 0.0 } else { sens[i][k].0 });
