@@ -728,8 +728,11 @@ fn loads(
     out: &AeroOutputs,
     input: &AeroInput,
     dt: f64,
+    accel_cache: &mut Option<Vec<f64>>,
 ) -> Result<StepRecord, NumericalError> {
-    let accel = if ll.params.added_mass && ll.params.density > 0.0 {
+    let accel = if let Some(a) = accel_cache.take() {
+        a
+    } else if ll.params.added_mass && ll.params.density > 0.0 {
         let h = 1e-4 * dt;
         let (mut wp, mut wm) = (WingState::default(), WingState::default());
         let bp = extrapolate(body, rates.0, rates.1, h);
@@ -747,6 +750,7 @@ fn loads(
     };
     let mut force = V3::zeros();
     let mut moment = V3::zeros();
+    *accel_cache = Some(accel.clone());
     for i in 0..ll.n {
         let f = ll.element_force(
             i,
@@ -820,12 +824,12 @@ pub fn simulate_free(
         body: case.body,
     };
     // RK4 sub-steps for the aerodynamic state: the stability estimate of the constrained run
-    // at twice the initial speed (a margin for a body that speeds up).
+    // at the initial speed (with its own 25 % margin).
     // The ULLT's stiffness grows linearly with the airspeed, so each step scales that count by
     // the ratio of the fastest element airspeed to the probe's.
     let (substeps, probe_airspeed) = {
         let mut probe = kin.clone();
-        probe.body.speed = 2.0 * free.initial.velocity.norm().max(case.body.speed);
+        probe.body.speed = free.initial.velocity.norm().max(case.body.speed);
         let mut scratch = AeroOutputs::default();
         let m = crate::simulation::stable_substeps(&probe, &ll, &case.aero, dt, steps, &mut scratch)?;
         let (mut ws, mut input, mut u_max) = (WingState::default(), AeroInput::default(), 0.0_f64);
@@ -857,7 +861,7 @@ pub fn simulate_free(
     fill_input(&ws0, &case.aero, &mut in0);
     ll.outputs(&xi, &in0, &mut out);
     let rates = (V3::zeros(), V3::zeros());
-    let rec0 = loads(0, &kin, &ws0, &body, rates, &ll, &out, &in0, dt)?;
+    let rec0 = loads(0, &kin, &ws0, &body, rates, &ll, &out, &in0, dt, &mut None)?;
     let (mut f0, mut m0) = (rec0.force, rec0.moment);
     let (mut f_prev, mut m_prev) = (f0, m0);
     let mut records = vec![rec0];
@@ -933,7 +937,10 @@ pub fn simulate_free(
         // 3. Loads at t1 with the predicted body.
         ll.outputs(&xi, &in1, &mut out);
         let rates_p = (V3::zeros(), V3::zeros());
-        let rec_p = loads(step, &kin, &ws1, &b1p, rates_p, &ll, &out, &in1, dt)?;
+        // dw/dt of the added mass is computed once per step, at the predicted state, and reused
+        // for the corrected load (the two body states differ by O(Δt³)).
+        let mut accel = None;
+        let rec_p = loads(step, &kin, &ws1, &b1p, rates_p, &ll, &out, &in1, dt, &mut accel)?;
         // 4. Corrector: the load linear between t0 and t1.
         let corr = Load {
             force: f0,
@@ -947,7 +954,7 @@ pub fn simulate_free(
         fill_input(&ws1, &case.aero, &mut in1);
         ll.outputs(&xi, &in1, &mut out);
         let rates = (V3::zeros(), V3::zeros());
-        let rec = loads(step, &kin, &ws1, &b1, rates, &ll, &out, &in1, dt)?;
+        let rec = loads(step, &kin, &ws1, &b1, rates, &ll, &out, &in1, dt, &mut accel)?;
         (f_prev, m_prev) = (f0, m0);
         (f0, m0) = (rec.force, rec.moment);
         records.push(rec);
