@@ -373,8 +373,12 @@ fn build_target(
     spc: usize,
     columns: usize,
 ) -> Result<(WakeStructure, Option<ScaledBat>), Failure> {
+    let gap_fraction = wakegait_core::geometry::Wing::new(base.wing)
+        .map(|w| w.root_gap / base.wing.span)
+        .map_err(|e| Failure::Input(e.to_string()))?;
     let resample = |w: &WakeStructure, spacing| {
-        design::resample(w, spacing, spc, columns).map_err(|e| Failure::Input(e.to_string()))
+        design::resample(w, spacing, spc, columns, gap_fraction)
+            .map_err(|e| Failure::Input(e.to_string()))
     };
     match input {
         TargetInput::Points(w, spacing) => Ok((resample(&w, spacing)?, None)),

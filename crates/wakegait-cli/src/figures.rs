@@ -4,6 +4,7 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
+use wakegait_core::metrics::HalfStroke;
 use wakegait_core::simulation::SimulationResult;
 use wakegait_io::atomic::write_atomic;
 use wakegait_io::config::Case;
@@ -25,14 +26,15 @@ fn cycle_fraction(case: &Case, r: &SimulationResult) -> Vec<f64> {
     last.iter().map(|x| (x.t - t0) / period).collect()
 }
 
-/// Intervals of the last cycle where the humerus moves down (downstroke), as t/T.
+/// Intervals of the last cycle in the downstroke ([`HalfStroke`]: the left tip moves down), as
+/// t/T.
 fn downstrokes(case: &Case, r: &SimulationResult) -> Vec<(f64, f64)> {
     let x = cycle_fraction(case, r);
     let last = r.last_cycle(case.steps_per_cycle);
     let mut out = vec![];
     let mut start = None;
     for (k, rec) in last.iter().enumerate() {
-        let down = rec.left.humerus_rate < 0.0;
+        let down = HalfStroke::of(rec) == HalfStroke::Down;
         match (down, start) {
             (true, None) => start = Some(x[k]),
             (false, Some(s)) => {

@@ -43,21 +43,20 @@ pub struct FigurePhase {
     pub step: usize,
 }
 
-/// Three instants of the last cycle: mid-downstroke (fastest downward humerus), the bottom of
-/// the stroke and mid-upstroke (fastest upward humerus), found from the kinematics alone so
-/// they can be requested as snapshots before the run.
+/// Three instants of the last cycle: mid-downstroke (fastest downward tip), the bottom of
+/// the stroke and mid-upstroke (fastest upward tip), found from the kinematics alone so
+/// they can be requested as snapshots before the run (half-strokes by the tip, DESIGN.md §2).
 pub fn figure_phases(case: &Case) -> Vec<FigurePhase> {
     let p = &case.params;
     let steps = p.solver.steps;
     let spc = case.steps_per_cycle.min(steps);
     let first = steps - spc + 1;
-    let omega = 2.0 * std::f64::consts::PI * p.gait.frequency;
+    let kin = p.kinematics().ok();
     let rate = |s: usize| -> f64 {
         let t = s as f64 * p.solver.time_step;
-        p.gait
-            .left
-            .shape(p.gait.phase(t), omega)
-            .map(|q| q.humerus_rate)
+        kin.as_ref()
+            .and_then(|k| k.left_tip(t).ok())
+            .map(|(_, v)| v.z)
             .unwrap_or(0.0)
     };
     let steps_in: Vec<usize> = (first..=steps).collect();

@@ -15,7 +15,7 @@ use wakegait_io::results;
 use crate::Failure;
 use crate::figures;
 use crate::post;
-use wakegait_core::metrics::vortex_strengths;
+use wakegait_core::metrics::{self, vortex_strengths};
 
 fn stage_bar(name: &str) -> ProgressBar {
     let bar = ProgressBar::new_spinner();
@@ -92,6 +92,12 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         summary["postprocessing_time_s"] = json!(post_time);
         summary["downstroke_vortex_strength"] = json!(strengths.downstroke);
         summary["upstroke_vortex_strength"] = json!(strengths.upstroke);
+        summary["downstroke_vortex_sign"] = json!(strengths.downstroke_sign);
+        summary["upstroke_vortex_sign"] = json!(strengths.upstroke_sign);
+        if let Some(v) = half_stroke_volumes(case, &result)? {
+            summary["downstroke_omega_x_volume_m3"] = v.0;
+            summary["upstroke_omega_x_volume_m3"] = v.1;
+        }
         summary["mean_downstroke_circulation"] = json!(strengths.mean_downstroke);
         summary["mean_upstroke_circulation"] = json!(strengths.mean_upstroke);
         summary["downstroke_fraction"] = json!(strengths.downstroke_fraction);
@@ -112,6 +118,38 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
     write_atomic(&path, text.as_bytes()).map_err(io_err(&path))?;
     eprintln!("wrote {} case(s) to {}", cases.len(), out.display());
     Ok(())
+}
+
+/// Volumes inside the ω_x iso-surfaces (the levels of [`post::ISO_LEVELS`]) of the vorticity
+/// shed in each half-stroke of the last cycle, as `{"+100": m³, …}` objects (DESIGN.md §12; no
+/// wake or no core: none).
+fn half_stroke_volumes(
+    case: &Case,
+    result: &SimulationResult,
+) -> Result<Option<(serde_json::Value, serde_json::Value)>, Failure> {
+    let Some(sigma) = case.params.wake.core.radius() else {
+        return Ok(None);
+    };
+    if case.params.wake.mode == WakeMode::Off {
+        return Ok(None);
+    }
+    let levels: Vec<f64> = post::ISO_LEVELS.iter().map(|l| l.0).collect();
+    let v = metrics::half_stroke_volumes(
+        result,
+        case.steps_per_cycle,
+        sigma,
+        &levels,
+        post::GRID_POINTS,
+    )
+    .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?;
+    let obj = |vols: &[f64]| {
+        let mut m = serde_json::Map::new();
+        for (l, v) in levels.iter().zip(vols) {
+            m.insert(format!("{l:+}"), json!(v));
+        }
+        serde_json::Value::Object(m)
+    };
+    Ok(Some((obj(&v.downstroke), obj(&v.upstroke))))
 }
 
 fn simulate_with_progress(

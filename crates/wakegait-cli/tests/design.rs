@@ -529,6 +529,30 @@ fn the_bat_reference_example_is_the_builtin_target() {
     else {
         panic!("three-axes gaits expected")
     };
+    // The built-in's coefficients as the example file writes them (to regenerate the file).
+    for (name, f) in [
+        ("humerus", &b.humerus),
+        ("radius", &b.radius),
+        ("sweep", &b.sweep),
+        ("pitch", &b.pitch),
+    ] {
+        let deg = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{:.6}", x.to_degrees()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        eprintln!(
+            "[gait.shape.{name}]\nmean = {:.6}\ncos = [{}]\nsin = [{}]\n",
+            f.mean.to_degrees(),
+            deg(&f.cos),
+            deg(&f.sin)
+        );
+    }
+    eprintln!(
+        "St {:.3}, humerus amplitude {:.2} deg, fold {:.2} deg, feathering {:.2} deg",
+        built_in.strouhal, built_in.flap_amplitude_deg, built_in.fold_deg, built_in.feather_deg
+    );
     let close = |x: &FourierSeries, y: &FourierSeries| {
         let tol = 2e-6_f64.to_radians();
         assert!((x.mean - y.mean).abs() < tol, "{x:?} {y:?}");

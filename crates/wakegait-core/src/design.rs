@@ -43,8 +43,9 @@
 //!   spaced in phase over one cycle, the newest row shed at the end of the cycle); target rows
 //!   are interpolated linearly in that fraction, and extrapolated linearly from the first two
 //!   target rows for the few simulated rows shed before the first target row;
-//! - column j of the simulated layout sits at the span fraction `η_j = −cos(jπ/(C − 1))`
-//!   (η = −1 right tip, +1 left tip: the cosine-spaced element edges of DESIGN.md §3);
+//! - column j of the simulated layout sits at the span fraction η_j = 2 s_j / L of its element
+//!   edge (η = −1 right tip, +1 left tip: the cosine-spaced element edges of DESIGN.md §3 with
+//!   the edges nearest to the wing roots moved onto them, [`crate::geometry::edge_stations`]);
 //!   target columns sit at the same cosine rule ([`ColumnSpacing::Cosine`], what the program
 //!   writes) or at equally spaced span fractions ([`ColumnSpacing::Uniform`], typical of
 //!   external data), ordered right tip to left tip;
@@ -570,7 +571,9 @@ pub fn wake_match(w: &WakeStructure, target: &WakeStructure) -> Result<WakeMatch
 /// Span positions of a target's columns (ordered right tip to left tip).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ColumnSpacing {
-    /// `η_j = −cos(jπ/(C − 1))`: the program's element edges (default).
+    /// The program's element edges (default): `η_j = 2 s_j / L` of
+    /// [`crate::geometry::edge_stations`], i.e. `−cos(jπ/(C − 1))` with the edges nearest to the
+    /// wing roots moved onto them (body-gap fraction `g/L`, 0 for a centre-line mount).
     #[default]
     Cosine,
     /// `η_j = −1 + 2j/(C − 1)`.
@@ -578,12 +581,16 @@ pub enum ColumnSpacing {
 }
 
 impl ColumnSpacing {
-    /// Span fraction η ∈ [−1, 1] of column `j` of `columns`.
-    pub fn span_fraction(self, j: usize, columns: usize) -> f64 {
-        let n = (columns.max(2) - 1) as f64;
+    /// Span fractions η ∈ [−1, 1] of `columns` columns; `gap_fraction` = g/L is the body-gap
+    /// fraction the program's layout ([`ColumnSpacing::Cosine`]) was made with.
+    pub fn span_fractions(self, columns: usize, gap_fraction: f64) -> Vec<f64> {
+        let n = columns.max(2) - 1;
         match self {
-            Self::Cosine => -(j as f64 * PI / n).cos(),
-            Self::Uniform => -1.0 + 2.0 * j as f64 / n,
+            Self::Cosine if n >= 4 && n.is_multiple_of(2) => {
+                crate::geometry::edge_stations(n, 2.0, 2.0 * gap_fraction)
+            }
+            Self::Cosine => (0..=n).map(|j| -(j as f64 * PI / n as f64).cos()).collect(),
+            Self::Uniform => (0..=n).map(|j| -1.0 + 2.0 * j as f64 / n as f64).collect(),
         }
     }
 }
@@ -598,13 +605,16 @@ fn locate(knots: &[f64], v: f64) -> (usize, f64) {
     (i, t)
 }
 
-/// Resamples `target` onto the program's layout with `rows` × `columns` (rule in the module
-/// docs). A target already on that layout with cosine columns is returned unchanged.
+/// Resamples `target` onto the program's layout with `rows` × `columns` and body-gap fraction
+/// `gap_fraction` = g/L (rule in the module docs; a [`ColumnSpacing::Cosine`] target is taken to
+/// come from a wing with the same gap fraction). A target already on that layout with the
+/// program's columns is returned unchanged.
 pub fn resample(
     target: &WakeStructure,
     spacing: ColumnSpacing,
     rows: usize,
     columns: usize,
+    gap_fraction: f64,
 ) -> Result<WakeStructure, DesignError> {
     let (rt, ct) = (target.rows, target.columns);
     if rt < 2 || ct < 2 || target.points.len() != rt * ct || target.gamma.len() != rt * ct {
@@ -622,11 +632,9 @@ pub fn resample(
         return Ok(target.clone());
     }
     let row_knots: Vec<f64> = (0..rt).map(|r| (r + 1) as f64 / rt as f64).collect();
-    let col_knots: Vec<f64> = (0..ct).map(|j| spacing.span_fraction(j, ct)).collect();
+    let col_knots = spacing.span_fractions(ct, gap_fraction);
     let ring_knots: Vec<f64> = col_knots.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-    let own: Vec<f64> = (0..columns)
-        .map(|j| ColumnSpacing::Cosine.span_fraction(j, columns))
-        .collect();
+    let own = ColumnSpacing::Cosine.span_fractions(columns, gap_fraction);
     let mut points = Vec::with_capacity(rows * columns);
     let mut gamma = Vec::with_capacity(rows * columns);
     for r in 0..rows {
@@ -706,18 +714,20 @@ pub fn resample(
 /// - humerus θ5 = B sin φ_b about the horizontal (DESIGN.md §2 phase convention in the bat's
 ///   own phase φ_b; downstroke φ_b ∈ (π/2, 3π/2)), B solved so that the robot-size wing at the
 ///   robot's f and U has the bat's St (its tip path computed with the folding);
-/// - planform: the robot's span, mean chord and proximal span (so both wakes have the same
+/// - planform: the robot's span, mean chord, proximal span and mount (so both wakes have the same
 ///   size) with a bat-like taper: armwing `proximal_chord_ratio` · c̄ = 1.2 c̄ (broad arm wing)
 ///   and `distal_sweep_deg` = 15° (swept, narrower hand wing);
 /// - the bat phase is locked to the robot gait: φ_b = φ − φ_h + π/2 with φ_h the phase of the
 ///   robot's humerus fundamental, so that both downstrokes shed the same wake rows.
 ///
-/// At the paper case (U = 1 m/s, f = 2 Hz, b = 0.34 m) this gives B = 23.97°, E = 41.10°,
-/// F = 8.58° and a peak-to-peak tip excursion of 0.1448 m (`examples/bat-reference.toml`).
+/// At the paper case (U = 1 m/s, f = 2 Hz, b = 0.34 m, Aerobat's mount: wings of 150.9 mm arc
+/// length on shoulders 38.2 mm apart) this gives B = 27.85°, E = 55.24°, F = 3.98° and a
+/// peak-to-peak tip excursion of 0.1448 m (`examples/bat-reference.toml`).
 /// What the model then sheds (checked in `tests/design.rs`): the cycle's peak outboard
 /// circulation in the downstroke (the tip vortex); at mid-downstroke a root circulation of
 /// about a quarter of the outboard one, so the inboard trailed vorticity is a weak
-/// counter-rotating root vortex (the circulation is continuous across the body, no body gap);
+/// counter-rotating root vortex (the circulation is continuous across the body: the gap between
+/// the wing roots is bridged by body elements);
 /// negative hand-wing circulation late in the upstroke; and upstroke wake rows about 0.4 times
 /// as wide as the downstroke's. The circulation lags the kinematics by ≈ 45–60° of phase at
 /// this reduced frequency (k = π f c̄ / U ≈ 0.94), so the early upstroke still carries the

@@ -28,11 +28,77 @@
 //! spacing `s_j = −(L/2) cos(jπ/n)`, `j = 0..n`; `s < 0` is the right wing (body `y < 0`), `s > 0`
 //! the left wing. Element `i` has its collocation station at the arc-length midpoint
 //! `s_i = (s_i + s_{i+1})/2`, its chord `c_i = c(|s_i|)`, width `Δs_i = s_{i+1} − s_i`, and
-//! `θ_i = arccos(−2 s_i / L) ∈ (0, π)`. Body gap `r_s = 0` (the paper case).
+//! `θ_i = arccos(−2 s_i / L) ∈ (0, π)`.
+//!
+//! **Mount and body gap** (DESIGN.md §3, §4 "Wing pose"). Each wing hangs from a shoulder pivot
+//! S (left wing, body frame; the right wing is its mirror image) through a humerus whose spar is
+//! offset from the pivot by `o` in the humerus frame, so the wing's root point (r = 0) is
+//! `S + R_x(θ5) o`. [`Mount::Aerobat`] is the robot's: S = P5 of the Kinetic Sculpture linkage
+//! (0, 20.673, 7.524) mm and the bent humerus `o = (0, L3c sin α3, L3c cos α3)` =
+//! (0, −1.553, 5.796) mm; [`Mount::Straight`] hinges a straight humerus at y = ±g/2 on the body
+//! axis (g = 0: the centre line, the verification wings'). The two roots are `g` apart at full
+//! extension (θ5 = 0): g = 2 (S_y + o_y) = 38.24 mm for Aerobat. The lifting line runs over the
+//! whole width, tip to tip, with the gap bridged by body elements carrying the root chord (the
+//! classical treatment; the public Aerobat simulator uses θ = arccos(2y/b_max) over the full
+//! width), so the total arc length is `L = 2 l + g` with `l = l_p + l_d` per wing, and
+//! `L = span`: the case's span is the fully extended tip-to-tip width, gap included
+//! (DESIGN.md §3). Paper case: g = 38.24 mm, l = 150.88 mm, l_p = 50 mm, l_d = 100.88 mm.
+//!
+//! Stations in the gap (`|s| < g/2`) are [`Segment::Body`] sections (their `r` is the signed
+//! arc length `s` from the centre line); the cosine-spaced edge stations nearest to ±g/2 are
+//! moved onto the wing roots (at least one body element per side), and the centre edge s = 0
+//! is always a body section (for g = 0 it is the point where the two roots meet).
+//!
+//! The mean-chord constraint and the planform functions are per wing (r ∈ [0, l]); the body
+//! elements carry the root chord `c(0)`, so the lifting line's area is `2 c̄ l + c(0) g`.
 
 use std::f64::consts::PI;
 
 use crate::ParamError;
+use crate::linkage::LinkageParams;
+
+/// Where the wings attach to the body (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mount {
+    /// Aerobat's shoulder: pivot at the linkage's ground pivot P5, bent humerus (L3c at α3),
+    /// from [`LinkageParams::default`] (DESIGN.md §4).
+    Aerobat,
+    /// A straight humerus hinged at y = ±`body_gap`/2, z = 0 \[m\] (0: on the centre line).
+    Straight { body_gap: f64 },
+}
+
+impl Mount {
+    /// The centre-line mount of the verification wings.
+    pub const CENTRE_LINE: Mount = Mount::Straight { body_gap: 0.0 };
+
+    /// Shoulder pivot S of the left wing in the body frame \[m\].
+    pub fn shoulder(&self) -> [f64; 3] {
+        match *self {
+            Mount::Aerobat => {
+                let p5 = LinkageParams::default().p5;
+                [0.0, 1e-3 * p5[0], 1e-3 * p5[1]]
+            }
+            Mount::Straight { body_gap } => [0.0, 0.5 * body_gap, 0.0],
+        }
+    }
+
+    /// Offset `o = (o_y, o_z)` of the humerus spar from the pivot in the humerus frame \[m\]:
+    /// the wing's root point is `S + R_x(θ5) (0, o_y, o_z)`.
+    pub fn humerus_offset(&self) -> [f64; 2] {
+        match *self {
+            Mount::Aerobat => {
+                let l = LinkageParams::default();
+                [1e-3 * l.l3c * l.alpha3.sin(), 1e-3 * l.l3c * l.alpha3.cos()]
+            }
+            Mount::Straight { .. } => [0.0, 0.0],
+        }
+    }
+
+    /// Distance g between the two wing roots at full extension, `2 (S_y + o_y)` \[m\].
+    pub fn root_gap(&self) -> f64 {
+        2.0 * (self.shoulder()[1] + self.humerus_offset()[0])
+    }
+}
 
 /// Planform shape of one wing (both wings are mirror images).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,19 +122,23 @@ pub struct WingParams {
     pub span: f64,
     /// Mean chord `c̄` = area / arc-length span \[m\] (> 0).
     pub mean_chord: f64,
-    /// Proximal (shoulder-to-wrist) span `l_p` \[m\], 0 < l_p < b/2.
+    /// Proximal (root-to-wrist) span `l_p` \[m\], 0 < l_p < l.
     pub proximal_span: f64,
     pub planform: Planform,
+    /// Shoulder and humerus geometry, which sets the body gap (see the module docs).
+    pub mount: Mount,
 }
 
 impl Default for WingParams {
-    /// The paper case (DESIGN.md §1, §3): b = 0.34 m, c̄ = 0.15 m, l_p = 0.05 m, rectangular.
+    /// The paper case (DESIGN.md §1, §3): b = 0.34 m, c̄ = 0.15 m, l_p = 0.05 m, rectangular,
+    /// on Aerobat's shoulders.
     fn default() -> Self {
         Self {
             span: 0.34,
             mean_chord: 0.15,
             proximal_span: 0.05,
             planform: Planform::Rectangular,
+            mount: Mount::Aerobat,
         }
     }
 }
@@ -76,6 +146,8 @@ impl Default for WingParams {
 /// Which rigid segment of a wing a section belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Segment {
+    /// The body between the wing roots (the gap, see the module docs).
+    Body,
     Proximal,
     Distal,
 }
@@ -92,7 +164,8 @@ pub enum Side {
 /// A chordwise section at span coordinate `r` of one wing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Section {
-    /// Span coordinate from the shoulder \[m\].
+    /// Span coordinate from the wing's root point \[m\]; for [`Segment::Body`] the signed arc
+    /// length s from the centre line.
     pub r: f64,
     /// Chord \[m\].
     pub chord: f64,
@@ -113,8 +186,10 @@ impl Section {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wing {
     pub params: WingParams,
-    /// Semi-span (arc length of one wing) `l = l_p + l_d` \[m\].
+    /// Arc length of one wing `l = l_p + l_d = (b − g)/2` \[m\].
     pub semi_span: f64,
+    /// Distance g between the wing roots at full extension \[m\] (the body gap).
+    pub root_gap: f64,
     /// Distal span `l_d` \[m\].
     pub distal_span: f64,
     /// Root (proximal) chord \[m\].
@@ -131,15 +206,35 @@ impl Wing {
             mean_chord,
             proximal_span,
             planform,
+            mount,
         } = params;
         ParamError::check_positive("wing.span", span)?;
         ParamError::check_positive("wing.mean_chord", mean_chord)?;
-        let semi_span = 0.5 * span;
+        let root_gap = mount.root_gap();
+        if let Mount::Straight { body_gap } = mount
+            && !(body_gap >= 0.0 && body_gap < span)
+        {
+            return Err(ParamError::new(
+                "wing.body_gap",
+                body_gap,
+                format!("0 <= body_gap < span = {span} m"),
+            ));
+        }
+        if !(root_gap < span) {
+            return Err(ParamError::new(
+                "wing.span",
+                span,
+                format!("span > the body gap {root_gap} m of the mount"),
+            ));
+        }
+        let semi_span = 0.5 * (span - root_gap);
         if !(proximal_span > 0.0 && proximal_span < semi_span) {
             return Err(ParamError::new(
                 "wing.proximal_span",
                 proximal_span,
-                format!("0 < proximal_span < span/2 = {semi_span} m"),
+                format!(
+                    "0 < proximal_span < (span - body gap)/2 = {semi_span} m (the arc length of one wing)"
+                ),
             ));
         }
         let distal_span = semi_span - proximal_span;
@@ -177,6 +272,7 @@ impl Wing {
         Ok(Self {
             params,
             semi_span,
+            root_gap,
             distal_span,
             proximal_chord,
             tip_chord,
@@ -218,9 +314,34 @@ impl Wing {
         }
     }
 
-    /// Planform area of both wings, exact \[m²\] (= c̄ · b by construction).
+    /// Planform area of the lifting line, exact \[m²\]: both wings (c̄ · 2l by construction)
+    /// plus the body gap at the root chord.
     pub fn area(&self) -> f64 {
-        self.params.mean_chord * self.params.span
+        self.params.mean_chord * 2.0 * self.semi_span
+            + self.section(0.0, Side::Left).chord * self.root_gap
+    }
+
+    /// The body (gap) section at signed arc length `s` from the centre line, |s| ≤ g/2: the root
+    /// chord and leading edge, [`Segment::Body`].
+    pub fn body_section(&self, s: f64) -> Section {
+        let root = self.section(0.0, Side::Left);
+        Section {
+            r: s,
+            segment: Segment::Body,
+            side: if s < 0.0 { Side::Right } else { Side::Left },
+            ..root
+        }
+    }
+
+    /// The section at arc-length station s of the lifting line (|s| ≤ L/2).
+    pub fn station(&self, s: f64) -> Section {
+        let half_gap = 0.5 * self.root_gap;
+        let side = if s < 0.0 { Side::Right } else { Side::Left };
+        if s.abs() < half_gap || s == 0.0 {
+            self.body_section(s)
+        } else {
+            self.section(s.abs() - half_gap, side)
+        }
     }
 }
 
@@ -236,6 +357,34 @@ pub fn armwing_tip_chord(
         - proximal_chord
 }
 
+/// Element edge stations s_j, j = 0..n \[m\], over a lifting line of arc length `total` with a
+/// body gap `root_gap` (see the module docs): cosine spacing, exact zero at the centre, the
+/// edges nearest to ±g/2 moved onto the wing roots (at least one body element per side when
+/// there is a gap), exactly antisymmetric (s_{n−j} = −s_j, so the two wings mirror bit for
+/// bit). `n` even ≥ 4.
+pub fn edge_stations(n: usize, total: f64, root_gap: f64) -> Vec<f64> {
+    let half = 0.5 * total;
+    let mut edge_s: Vec<f64> = (0..=n)
+        .map(|j| -half * (j as f64 * PI / n as f64).cos())
+        .collect();
+    edge_s[n / 2] = 0.0;
+    let half_gap = 0.5 * root_gap;
+    if half_gap > 0.0 {
+        let nearest = (n / 2 + 1..n)
+            .min_by(|&a, &b| {
+                (edge_s[a] - half_gap)
+                    .abs()
+                    .total_cmp(&(edge_s[b] - half_gap).abs())
+            })
+            .unwrap_or(n / 2 + 1);
+        edge_s[nearest] = half_gap;
+    }
+    for j in n / 2 + 1..=n {
+        edge_s[n - j] = -edge_s[j];
+    }
+    edge_s
+}
+
 /// Blade elements over the whole span (see the module docs for the stations).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BladeElements {
@@ -245,8 +394,9 @@ pub struct BladeElements {
     pub total_arc_length: f64,
     /// Edge stations `s_j` \[m\], len = n + 1.
     pub edge_s: Vec<f64>,
-    /// Edge sections, len = n + 1 (the root edge `j = n/2` is on the left wing at `r = 0`;
-    /// [`crate::kinematics`] places it midway between the two wings' root points).
+    /// Edge sections, len = n + 1 (the centre edge `j = n/2` is a [`Segment::Body`] section at
+    /// s = 0; [`crate::kinematics`] places body sections on the line between the two wings'
+    /// root points).
     pub edges: Vec<Section>,
     /// Collocation stations `s_i` \[m\], len = n.
     pub s: Vec<f64>,
@@ -267,30 +417,13 @@ impl BladeElements {
                 "an even integer >= 4".into(),
             ));
         }
-        let half = wing.semi_span;
-        let total = 2.0 * half;
-        let edge_s: Vec<f64> = (0..=n)
-            .map(|j| -half * (j as f64 * PI / n as f64).cos())
-            .collect();
-        // Exact zero at the root so both wings share the root station, and exactly
-        // antisymmetric stations (s_{n−j} = −s_j) so that the two wings mirror bit for bit.
-        let mut edge_s = edge_s;
-        edge_s[n / 2] = 0.0;
-        for j in n / 2 + 1..=n {
-            edge_s[j] = -edge_s[n - j];
-        }
-        let side_of = |s: f64| if s < 0.0 { Side::Right } else { Side::Left };
-        let edges = edge_s
-            .iter()
-            .map(|&s| wing.section(s.abs(), side_of(s)))
-            .collect();
+        let total = 2.0 * wing.semi_span + wing.root_gap;
+        let edge_s = edge_stations(n, total, wing.root_gap);
+        let edges = edge_s.iter().map(|&s| wing.station(s)).collect();
         let s: Vec<f64> = edge_s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
         let ds = edge_s.windows(2).map(|w| w[1] - w[0]).collect();
         let theta = s.iter().map(|&si| (-2.0 * si / total).acos()).collect();
-        let sections = s
-            .iter()
-            .map(|&si| wing.section(si.abs(), side_of(si)))
-            .collect();
+        let sections = s.iter().map(|&si| wing.station(si)).collect();
         Ok(Self {
             n,
             total_arc_length: total,

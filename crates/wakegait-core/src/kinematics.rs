@@ -8,21 +8,33 @@
 //! and "three-axes" (θ5, θ6, ψ, α_f) morphing (DESIGN.md §4 names the counts, not the axes).
 //!
 //! **Pose** of a point with flat-segment coordinates q = (x, r', 0) (see [`crate::geometry`];
-//! r' = r on the proximal segment, r − l_p on the distal one), left wing, body frame:
-//! - proximal: `r_B = R_p q`, `R_p = R_x(θ5) R_y(−α_f)`;
-//! - distal: `r_B = W + R_d q`, `R_d = R_x(θ6) R_z(ψ) R_y(−α_f)`, wrist `W = R_x(θ5)(0, l_p, 0)`.
+//! r' = r on the proximal segment, r − l_p on the distal one), left wing, body frame
+//! (DESIGN.md §4 "Wing pose"), with the shoulder pivot S and the humerus offset o of the
+//! [`Mount`] (Aerobat: S = (0, 20.673, 7.524) mm, o = (0, −1.553, 5.796) mm):
+//! - proximal: `r_B = S + R_x(θ5) (o + R_y(−α_f) q)`;
+//! - distal: `r_B = W + R_d q`, `R_d = R_x(θ6) R_z(ψ) R_y(−α_f)`, wrist
+//!   `W = S + R_x(θ5) (o + (0, l_p, 0))` (Aerobat: `S + R_x(θ5)(0, 48.447, 5.796)` mm, 6.82°
+//!   above the θ5 direction).
+//!
+//! With the linkage's θ6 ≤ −1.6° the hand wing always points below the horizontal, a property
+//! of the mechanism. The shoulder offset keeps each tip on its own side of the body
+//! (`tests/validation_kinematics.rs` checks it over whole cycles of every preset).
 //!
 //! The right wing is the mirror image `M = diag(1, −1, 1)` of a left wing driven by the right
 //! wing's own shape variables, so asymmetric gaits are represented (nothing assumes symmetry).
 //! Velocities are analytic: `Ṙ` by the product rule from the shape-variable rates (Fourier
 //! derivative or the linkage's velocity equations), never finite differences.
 //!
-//! **Root edge.** The two wings meet at the root station s = 0. With feathering, the humerus
-//! rotates the feathered root chord out of the symmetry plane, on opposite sides for the two
-//! wings; the edge points of the lattice (leading edge, quarter chord, trailing edge) at the
-//! root are the midpoint of the two wings' root points (on y = 0 for a symmetric gait). The
-//! elements' own points are never at the root, so the loads do not depend on this choice.
-//!
+//! **Body sections** (the gap between the wing roots, [`Segment::Body`]): a point at signed
+//! arc length s and chord fraction f lies on the straight line between the two wings' root
+//! points at that chord fraction, `p = ½(p_L + p_R) + (s/g)(p_L − p_R)` (g the root gap), with
+//! the velocity interpolated the same way; its chord direction is the interpolated root chord
+//! made normal to the line. This bridges the gap with a ruled surface that meets both wing
+//! roots exactly (the lattice has no hole there) and is exactly mirror-symmetric for a
+//! symmetric gait. The centre edge s = 0 is the midpoint of the two root points also when
+//! g = 0 (the two roots meet there; with feathering they leave the symmetry plane on opposite
+//! sides).
+
 //! **Body** (DESIGN.md §2, §8): flies at constant speed U along inertial +x with fixed pitch
 //! attitude (`R_b = R_y(−pitch)`, nose up positive) and an optional heave `z = A sin φ`:
 //! `r_I = p_b + R_b r_B`, `v_I = ṗ_b + R_b ṙ_B`; the air is still, `V_rel = −v_I`.
@@ -35,7 +47,7 @@ use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
 
 use crate::NumericalError;
-use crate::geometry::{BladeElements, Section, Segment, Side, Wing};
+use crate::geometry::{BladeElements, Mount, Section, Segment, Side, Wing};
 use crate::linkage::LinkageParams;
 
 pub type V3 = Vector3<f64>;
@@ -350,6 +362,10 @@ pub struct WingState {
     pub e_chord: Vec<V3>,
     pub e_span: Vec<V3>,
     pub normal: Vec<V3>,
+    /// Quarter-chord point of the left wing's tip and its velocity in the body frame \[m\],
+    /// [m/s] (what splits the cycle into half-strokes, DESIGN.md §2).
+    pub left_tip: V3,
+    pub left_tip_velocity: V3,
     /// Edge points: leading edge, quarter chord and trailing edge \[m\], len n + 1.
     pub edge_leading: Vec<V3>,
     pub edge_quarter_chord: Vec<V3>,
@@ -379,18 +395,21 @@ fn rot_z(a: f64) -> (Matrix3<f64>, Matrix3<f64>) {
     )
 }
 
-/// Segment rotations and wrist of one (left-frame) wing.
+/// Segment rotations, root and wrist of one (left-frame) wing in the body frame.
 struct WingPose {
     rp: Matrix3<f64>,
     rp_dot: Matrix3<f64>,
     rd: Matrix3<f64>,
     rd_dot: Matrix3<f64>,
+    /// Root point `S + R_x(θ5) o` and its velocity.
+    root: V3,
+    root_dot: V3,
     wrist: V3,
     wrist_dot: V3,
 }
 
 impl WingPose {
-    fn new(q: &ShapeState, proximal_span: f64) -> Self {
+    fn new(q: &ShapeState, proximal_span: f64, mount: &Mount) -> Self {
         let (rx5, drx5) = rot_x(q.humerus);
         let (rx6, drx6) = rot_x(q.radius);
         let (ry, dry) = rot_y(-q.pitch);
@@ -400,10 +419,15 @@ impl WingPose {
         let rd = rx6 * rz * ry;
         let rd_dot = drx6 * rz * ry * q.radius_rate + rx6 * drz * ry * q.sweep_rate
             - rx6 * rz * dry * q.pitch_rate;
-        let axis = V3::new(0.0, proximal_span, 0.0);
+        let shoulder = V3::from(mount.shoulder());
+        let [oy, oz] = mount.humerus_offset();
+        let offset = V3::new(0.0, oy, oz);
+        let to_wrist = offset + V3::new(0.0, proximal_span, 0.0);
         Self {
-            wrist: rp * axis,
-            wrist_dot: rp_dot * axis,
+            root: shoulder + rx5 * offset,
+            root_dot: drx5 * offset * q.humerus_rate,
+            wrist: shoulder + rx5 * to_wrist,
+            wrist_dot: drx5 * to_wrist * q.humerus_rate,
             rp,
             rp_dot,
             rd,
@@ -411,22 +435,34 @@ impl WingPose {
         }
     }
 
-    /// Body-frame position and velocity of a flat-segment point, plus the segment rotation.
-    fn point(&self, sec: &Section, fraction: f64, proximal_span: f64) -> (V3, V3, &Matrix3<f64>) {
+    /// Body-frame position and velocity of a flat-segment point of a wing section.
+    fn point(&self, sec: &Section, fraction: f64, proximal_span: f64) -> (V3, V3) {
         match sec.segment {
-            Segment::Proximal => {
-                let q = V3::new(sec.x_at(fraction), sec.r, 0.0);
-                (self.rp * q, self.rp_dot * q, &self.rp)
-            }
             Segment::Distal => {
                 let q = V3::new(sec.x_at(fraction), sec.r - proximal_span, 0.0);
-                (
-                    self.wrist + self.rd * q,
-                    self.wrist_dot + self.rd_dot * q,
-                    &self.rd,
-                )
+                (self.wrist + self.rd * q, self.wrist_dot + self.rd_dot * q)
+            }
+            // Body sections are interpolated by the caller from the root sections (r = 0).
+            Segment::Proximal | Segment::Body => {
+                let r = if sec.segment == Segment::Body {
+                    0.0
+                } else {
+                    sec.r
+                };
+                let q = V3::new(sec.x_at(fraction), r, 0.0);
+                (self.root + self.rp * q, self.root_dot + self.rp_dot * q)
             }
         }
+    }
+
+    /// Chord and spanwise unit vectors (left-wing frame) of a wing section's segment.
+    fn axes(&self, segment: Segment) -> (V3, V3) {
+        let rot = if segment == Segment::Distal {
+            &self.rd
+        } else {
+            &self.rp
+        };
+        (rot.column(0).into_owned(), rot.column(1).into_owned())
     }
 }
 
@@ -471,28 +507,67 @@ impl Kinematics {
         let left = self.gait.left.shape(phase, omega)?;
         let right = self.gait.right.shape(phase, omega)?;
         let lp = self.wing.params.proximal_span;
-        let pose_l = WingPose::new(&left, lp);
-        let pose_r = WingPose::new(&right, lp);
+        let mount = self.wing.params.mount;
+        let pose_l = WingPose::new(&left, lp, &mount);
+        let pose_r = WingPose::new(&right, lp, &mount);
         let (rb, _) = rot_y(-self.body.pitch);
         let u = self.body.speed;
         let a = self.body.heave_amplitude;
         let pb = V3::new(u * t, 0.0, a * phase.sin());
         let vb = V3::new(u, 0.0, a * omega * phase.cos());
+        let gap = self.wing.root_gap;
 
-        // Inertial position and relative air velocity of a point, and the element frame.
-        let point = |sec: &Section, fraction: f64| -> (V3, V3) {
-            let pose = if sec.side == Side::Left {
-                &pose_l
+        // Body-frame position and velocity of a wing section's point (mirrored for the right
+        // wing); body sections on the line between the two root points.
+        let wing_point = |sec: &Section, side: Side, fraction: f64| -> (V3, V3) {
+            if side == Side::Left {
+                pose_l.point(sec, fraction, lp)
             } else {
-                &pose_r
-            };
-            let (p, v, _) = pose.point(sec, fraction, lp);
-            let (p, v) = if sec.side == Side::Left {
-                (p, v)
-            } else {
+                let (p, v) = pose_r.point(sec, fraction, lp);
                 (mirror(p), mirror(v))
-            };
+            }
+        };
+        let body_point = |sec: &Section, fraction: f64| -> (V3, V3) {
+            if sec.segment != Segment::Body {
+                return wing_point(sec, sec.side, fraction);
+            }
+            let (pl, vl) = wing_point(sec, Side::Left, fraction);
+            let (pr, vr) = wing_point(sec, Side::Right, fraction);
+            let t = if gap > 0.0 { sec.r / gap } else { 0.0 };
+            (
+                (pl + pr) * 0.5 + (pl - pr) * t,
+                (vl + vr) * 0.5 + (vl - vr) * t,
+            )
+        };
+        // Inertial position and relative air velocity of a point.
+        let point = |sec: &Section, fraction: f64| -> (V3, V3) {
+            let (p, v) = body_point(sec, fraction);
             (pb + rb * p, -(vb + rb * v))
+        };
+        // Chord direction (towards the leading edge) and span direction (increasing s), body
+        // frame.
+        let axes = |sec: &Section| -> (V3, V3) {
+            let of_side = |side: Side| {
+                let pose = if side == Side::Left { &pose_l } else { &pose_r };
+                let (ec, eo) = pose.axes(sec.segment);
+                if side == Side::Left {
+                    (ec, eo)
+                } else {
+                    (mirror(ec), -mirror(eo))
+                }
+            };
+            if sec.segment != Segment::Body {
+                return of_side(sec.side);
+            }
+            let (cl, _) = of_side(Side::Left);
+            let (cr, _) = of_side(Side::Right);
+            let t = if gap > 0.0 { sec.r / gap } else { 0.0 };
+            let es = (wing_point(sec, Side::Left, 0.25).0 - wing_point(sec, Side::Right, 0.25).0)
+                .try_normalize(0.0)
+                .unwrap_or(V3::y());
+            let c = (cl + cr) * 0.5 + (cl - cr) * t;
+            let ec = (c - es * c.dot(&es)).try_normalize(0.0).unwrap_or(V3::x());
+            (ec, es)
         };
         let n = self.elements.n;
         state.t = t;
@@ -500,6 +575,8 @@ impl Kinematics {
         state.left = left;
         state.right = right;
         state.body_position = pb;
+        let tip = self.wing.section(self.wing.semi_span, Side::Left);
+        (state.left_tip, state.left_tip_velocity) = pose_l.point(&tip, 0.25, lp);
         for v in [
             &mut state.quarter_chord,
             &mut state.three_quarter_chord,
@@ -518,22 +595,7 @@ impl Kinematics {
             let (p25, v25) = point(sec, 0.25);
             let (p75, v75) = point(sec, 0.75);
             let (p50, v50) = point(sec, 0.5);
-            let pose = if sec.side == Side::Left {
-                &pose_l
-            } else {
-                &pose_r
-            };
-            let rot = if sec.segment == Segment::Proximal {
-                &pose.rp
-            } else {
-                &pose.rd
-            };
-            let (ec, eo) = (rot.column(0).into_owned(), rot.column(1).into_owned());
-            let (ec, es) = if sec.side == Side::Left {
-                (ec, eo)
-            } else {
-                (mirror(ec), -mirror(eo))
-            };
+            let (ec, es) = axes(sec);
             let (ec, es) = (rb * ec, rb * es);
             state.quarter_chord.push(p25);
             state.three_quarter_chord.push(p75);
@@ -556,27 +618,33 @@ impl Kinematics {
         if detail == Detail::Elements {
             return Ok(());
         }
-        // The root edge is shared by both wings. A feathered root chord rotated by the humerus
-        // leaves the symmetry plane (y ≠ 0), on opposite sides for the two wings; the lattice
-        // joins them at the midpoint of their root points (y = 0 for a symmetric gait).
-        let root = n / 2;
-        for (j, sec) in self.elements.edges.iter().enumerate() {
-            let at = |fraction: f64| {
-                if j == root {
-                    let other = Section {
-                        side: Side::Right,
-                        ..*sec
-                    };
-                    (point(sec, fraction).0 + point(&other, fraction).0) * 0.5
-                } else {
-                    point(sec, fraction).0
-                }
-            };
-            state.edge_leading.push(at(0.0));
-            state.edge_quarter_chord.push(at(0.25));
-            state.edge_trailing.push(at(1.0));
+        for sec in &self.elements.edges {
+            state.edge_leading.push(point(sec, 0.0).0);
+            state.edge_quarter_chord.push(point(sec, 0.25).0);
+            state.edge_trailing.push(point(sec, 1.0).0);
         }
         Ok(())
+    }
+
+    /// Quarter-chord point of the left wing's tip and its velocity in the body frame at time
+    /// `t` \[m\], [m/s] (what [`crate::metrics::HalfStroke`] splits the cycle by).
+    pub fn left_tip(&self, t: f64) -> Result<(V3, V3), NumericalError> {
+        self.left_wing_point(t, self.wing.semi_span, 0.25)
+    }
+
+    /// Body-frame position and velocity of the left wing's point at span coordinate `r`
+    /// (0 = root, l = tip) and chord fraction `fraction` (0 = leading edge) at time `t`.
+    pub fn left_wing_point(
+        &self,
+        t: f64,
+        r: f64,
+        fraction: f64,
+    ) -> Result<(V3, V3), NumericalError> {
+        let omega = 2.0 * PI * self.gait.frequency;
+        let left = self.gait.left.shape(self.gait.phase(t), omega)?;
+        let lp = self.wing.params.proximal_span;
+        let pose = WingPose::new(&left, lp, &self.wing.params.mount);
+        Ok(pose.point(&self.wing.section(r, Side::Left), fraction, lp))
     }
 
     pub fn evaluate(&self, t: f64) -> Result<WingState, NumericalError> {

@@ -1,8 +1,11 @@
 //! Wake metrics that compare gaits (DESIGN.md §12): the strength of the vortices shed in the
 //! downstroke and in the upstroke.
 //!
-//! **Half-strokes.** A step belongs to the downstroke when the left wing's humerus angle
-//! decreases (θ̇5 < 0, the wing moves down; DESIGN.md §2), otherwise to the upstroke.
+//! **Half-strokes** (DESIGN.md §2). The half-strokes belong to the wing tip, which carries the
+//! tip vortex: a step belongs to the downstroke while the left wing's tip moves down in the body
+//! frame (ż_tip < 0), otherwise to the upstroke. On Aerobat's linkage the hand wing lags the
+//! humerus by about 48°, so the humerus rate would put the hand wing's downstroke vortex into
+//! the "upstroke" for ~16 % of the cycle. This is the one place the rule is written.
 //!
 //! **Vortex strength of a half-stroke** [m²/s]: the largest spanwise peak of |Γ(s)| shed
 //! during it, `max_t max_i |Γ_i(t)|`. For a distribution that rises from zero at the tip to a
@@ -13,7 +16,13 @@
 //! Because Γ lags the kinematics, the largest positive and negative Γ of the cycle are reported
 //! as well (sign-resolved vortex strengths).
 
-use crate::simulation::StepRecord;
+use crate::ParamError;
+use crate::biot_savart::Segments;
+use crate::field::{DEFAULT_CUTOFF_SIGMAS, Grid, GridResolution, vorticity_on_grid};
+use crate::isosurface::marching_cubes;
+use crate::kinematics::V3;
+use crate::simulation::{SimulationResult, StepRecord};
+use crate::wake::Wake;
 
 /// Which half of the gait cycle a step belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,12 +32,18 @@ pub enum HalfStroke {
 }
 
 impl HalfStroke {
-    pub fn of(record: &StepRecord) -> Self {
-        if record.left.humerus_rate < 0.0 {
+    /// The half-stroke of a left-tip velocity in the body frame [m/s].
+    pub fn of_tip_velocity(v: &V3) -> Self {
+        if v.z < 0.0 {
             HalfStroke::Down
         } else {
             HalfStroke::Up
         }
+    }
+
+    /// The half-stroke of a step.
+    pub fn of(record: &StepRecord) -> Self {
+        Self::of_tip_velocity(&record.left_tip_velocity)
     }
 }
 
@@ -38,6 +53,9 @@ pub struct VortexStrengths {
     /// Peak |Γ| over the downstroke and over the upstroke [m²/s].
     pub downstroke: f64,
     pub upstroke: f64,
+    /// Sign (+1 or −1) of the circulation at those peaks: +1 is lift-producing (DESIGN.md §5).
+    pub downstroke_sign: f64,
+    pub upstroke_sign: f64,
     /// Mean of the spanwise peak |Γ| over each half-stroke [m²/s].
     pub mean_downstroke: f64,
     pub mean_upstroke: f64,
@@ -60,6 +78,13 @@ pub fn vortex_strengths(cycle: &[StepRecord]) -> VortexStrengths {
     let (mut n_down, mut n_up) = (0usize, 0usize);
     for rec in cycle {
         let peak = rec.gamma.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+        let signed = rec
+            .gamma
+            .iter()
+            .copied()
+            .find(|g| g.abs() == peak)
+            .unwrap_or(0.0);
+        let sign = if signed < 0.0 { -1.0 } else { 1.0 };
         for g in &rec.gamma {
             v.peak_positive = v.peak_positive.max(*g);
             v.peak_negative = v.peak_negative.max(-*g);
@@ -67,11 +92,17 @@ pub fn vortex_strengths(cycle: &[StepRecord]) -> VortexStrengths {
         v.peak_per_step.push(peak);
         match HalfStroke::of(rec) {
             HalfStroke::Down => {
+                if peak > v.downstroke || n_down == 0 {
+                    v.downstroke_sign = sign;
+                }
                 v.downstroke = v.downstroke.max(peak);
                 v.mean_downstroke += peak;
                 n_down += 1;
             }
             HalfStroke::Up => {
+                if peak > v.upstroke || n_up == 0 {
+                    v.upstroke_sign = sign;
+                }
                 v.upstroke = v.upstroke.max(peak);
                 v.mean_upstroke += peak;
                 n_up += 1;
@@ -82,4 +113,110 @@ pub fn vortex_strengths(cycle: &[StepRecord]) -> VortexStrengths {
     v.mean_upstroke /= n_up.max(1) as f64;
     v.downstroke_fraction = n_down as f64 / cycle.len().max(1) as f64;
     v
+}
+
+/// Volumes inside the ω_x iso-surfaces of the vorticity shed in each half-stroke of the last
+/// cycle (the reading of the seed's Fig. 4).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct HalfStrokeVolumes {
+    /// ω_x levels [1/s]; a positive level encloses ω_x ≥ level, a negative one ω_x ≤ level.
+    pub levels: Vec<f64>,
+    /// Volume inside each level of the downstroke's and of the upstroke's wake \[m³\].
+    pub downstroke: Vec<f64>,
+    pub upstroke: Vec<f64>,
+}
+
+/// The wake rings shed in `half` during the last `steps_per_cycle` steps, as a lattice of their
+/// own: a ring (between rows k − 1 and k) belongs to the half-stroke of the step at which row k
+/// was shed. Shared edges with rings of the other half-stroke carry this ring's full circulation
+/// (the other ring is absent), so the sub-lattice is closed.
+pub fn rings_shed_in(
+    result: &SimulationResult,
+    steps_per_cycle: usize,
+    half: HalfStroke,
+) -> Vec<Wake> {
+    let wake = &result.final_wake;
+    let last = result.records.len().saturating_sub(1);
+    let first = last.saturating_sub(steps_per_cycle);
+    let belongs = |k: usize| {
+        let step = wake.shed_step[k];
+        step > first
+            && result
+                .records
+                .get(step)
+                .is_some_and(|r| HalfStroke::of(r) == half)
+    };
+    let mut runs = vec![];
+    let mut k = 1;
+    while k < wake.rows() {
+        if belongs(k) {
+            let start = k;
+            while k < wake.rows() && belongs(k) {
+                k += 1;
+            }
+            runs.push((start - 1, k - 1));
+        } else {
+            k += 1;
+        }
+    }
+    let (c, n) = (wake.columns, wake.columns - 1);
+    runs.into_iter()
+        .map(|(a, b)| Wake {
+            columns: c,
+            points: wake.points[a * c..(b + 1) * c].to_vec(),
+            row_gamma: wake.row_gamma[a * n..(b + 1) * n].to_vec(),
+            shed_step: wake.shed_step[a..=b].to_vec(),
+            previous_velocity: wake.previous_velocity[a * c..(b + 1) * c].to_vec(),
+        })
+        .collect()
+}
+
+/// [`HalfStrokeVolumes`] of a run's final wake: the Gaussian-filament vorticity
+/// ([`crate::field::vorticity_on_grid`], σ = the core radius `sigma` \[m\]) of the rings shed
+/// in each half-stroke of the last cycle ([`rings_shed_in`]) on a grid of at most `max_points`
+/// points around them (margin 3σ), and the volume enclosed by each marching-cubes iso-surface.
+pub fn half_stroke_volumes(
+    result: &SimulationResult,
+    steps_per_cycle: usize,
+    sigma: f64,
+    levels: &[f64],
+    max_points: usize,
+) -> Result<HalfStrokeVolumes, ParamError> {
+    let volumes = |half: HalfStroke| -> Result<Vec<f64>, ParamError> {
+        let mut segments = Segments::default();
+        let mut part = Segments::default();
+        for w in rings_shed_in(result, steps_per_cycle, half) {
+            w.segments(None, &mut part);
+            for i in 0..part.len() {
+                segments.push(part.a(i), part.b(i), part.gamma[i]);
+            }
+        }
+        if segments.is_empty() {
+            return Ok(vec![0.0; levels.len()]);
+        }
+        let grid = Grid::around_segments(
+            &segments,
+            3.0 * sigma,
+            GridResolution::MaxPoints(max_points),
+        )?;
+        let omega = vorticity_on_grid(&segments, &grid, sigma, DEFAULT_CUTOFF_SIGMAS)?;
+        let wx: Vec<f64> = omega.iter().map(|w| w[0]).collect();
+        let neg: Vec<f64> = wx.iter().map(|v| -v).collect();
+        levels
+            .iter()
+            .map(|&level| {
+                let mesh = if level >= 0.0 {
+                    marching_cubes(&wx, &grid, level)?
+                } else {
+                    marching_cubes(&neg, &grid, -level)?
+                };
+                Ok(mesh.enclosed_volume().abs())
+            })
+            .collect()
+    };
+    Ok(HalfStrokeVolumes {
+        levels: levels.to_vec(),
+        downstroke: volumes(HalfStroke::Down)?,
+        upstroke: volumes(HalfStroke::Up)?,
+    })
 }

@@ -51,6 +51,18 @@ pub struct CaseParams {
 }
 
 impl CaseParams {
+    /// The checked wing, its blade elements and the kinematics of this case.
+    pub fn kinematics(&self) -> Result<Kinematics, ParamError> {
+        let wing = Wing::new(self.wing)?;
+        let elements = BladeElements::new(&wing, self.solver.elements)?;
+        Ok(Kinematics {
+            wing,
+            elements,
+            gait: self.gait.clone(),
+            body: self.body,
+        })
+    }
+
     /// True if the induced velocity of the wake may be mirrored about y = 0 (see
     /// [`crate::wake`]): both wings driven the same way (the wing geometry and the body motion
     /// are always symmetric) and [`Symmetry::Auto`].
@@ -75,6 +87,9 @@ pub struct StepRecord {
     pub gamma: Vec<f64>,
     /// Circulatory lift coefficient C_L,i, len n.
     pub lift_coefficient: Vec<f64>,
+    /// Left wing tip (quarter chord) and its velocity in the body frame \[m\], [m/s].
+    pub left_tip: V3,
+    pub left_tip_velocity: V3,
 }
 
 /// Wing and wake at one saved step.
@@ -604,6 +619,8 @@ fn record(
         moment,
         gamma: out.gamma.clone(),
         lift_coefficient: out.lift_coefficient.clone(),
+        left_tip: ws.left_tip,
+        left_tip_velocity: ws.left_tip_velocity,
     })
 }
 

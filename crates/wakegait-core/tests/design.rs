@@ -19,12 +19,15 @@ use std::sync::Mutex;
 
 use wakegait_core::aero::AeroParams;
 use wakegait_core::design::*;
-use wakegait_core::geometry::{Planform, WingParams};
+use wakegait_core::geometry::{Mount, Planform, WingParams};
 use wakegait_core::kinematics::{BodyParams, FourierSeries, GaitParams, Morphing, presets};
 use wakegait_core::linkage::LinkageParams;
 use wakegait_core::simulation::{CaseParams, SolverParams, simulate};
 use wakegait_core::wake::{WakeMode, WakeParams, WakeStructure};
 
+/// Body-gap fraction g/L of the design wing (Aerobat's mount, 0.34 m span: 38.24 mm).
+static GAP: std::sync::LazyLock<f64> =
+    std::sync::LazyLock::new(|| wakegait_core::geometry::Mount::Aerobat.root_gap() / 0.34);
 const TRUE_CP: f64 = 0.143;
 const TRUE_SWEEP: f64 = 17.3;
 
@@ -38,6 +41,7 @@ fn case(elements: usize, steps_per_cycle: usize, cycles: usize, mode: WakeMode) 
                 proximal_chord: 0.15,
                 distal_sweep: 0.0,
             },
+            mount: Mount::Aerobat,
         },
         gait: GaitParams::symmetric(2.0, 0.0, Morphing::ThreeAxes(presets::three_axes())),
         body: BodyParams::default(),
@@ -404,18 +408,18 @@ fn resampling_is_exact_for_fields_linear_in_phase_and_span_fraction() {
         for j in 0..ct {
             t.points.push(field(
                 (r + 1) as f64 / rt as f64,
-                ColumnSpacing::Uniform.span_fraction(j, ct),
+                ColumnSpacing::Uniform.span_fractions(ct, *GAP)[j],
             ));
             t.gamma.push((j + 1 < ct).then_some(1.0 + r as f64));
         }
     }
-    let out = resample(&t, ColumnSpacing::Uniform, 30, 17).unwrap();
+    let out = resample(&t, ColumnSpacing::Uniform, 30, 17, *GAP).unwrap();
     assert_eq!((out.rows, out.columns), (30, 17));
     for r in 0..30 {
         for j in 0..17 {
             let want = field(
                 (r + 1) as f64 / 30.0,
-                ColumnSpacing::Cosine.span_fraction(j, 17),
+                ColumnSpacing::Cosine.span_fractions(17, *GAP)[j],
             );
             assert!(
                 (out.points[r * 17 + j] - want).norm() < 1e-14,
@@ -429,7 +433,7 @@ fn resampling_is_exact_for_fields_linear_in_phase_and_span_fraction() {
     // Same layout and cosine spacing: unchanged.
     let w = twin_target();
     assert_eq!(
-        resample(&w, ColumnSpacing::Cosine, w.rows, w.columns).unwrap(),
+        resample(&w, ColumnSpacing::Cosine, w.rows, w.columns, *GAP).unwrap(),
         w
     );
 }
@@ -443,7 +447,7 @@ fn resampled_own_wake_at_another_resolution_costs_almost_nothing_at_the_true_des
     let fine = case(24, 48, 2, WakeMode::Prescribed);
     let target = wake_of(&s.apply(&fine, &[TRUE_CP, TRUE_SWEEP]).unwrap());
     let w = wake_of(&s.apply(&small(), &[TRUE_CP, TRUE_SWEEP]).unwrap());
-    let resampled = resample(&target, ColumnSpacing::Cosine, w.rows, w.columns).unwrap();
+    let resampled = resample(&target, ColumnSpacing::Cosine, w.rows, w.columns, *GAP).unwrap();
     let at_truth = wake_match(&w, &resampled).unwrap().rms_m();
     let nearby = wake_of(
         &s.apply(&small(), &[TRUE_CP + 0.005, TRUE_SWEEP + 2.0])

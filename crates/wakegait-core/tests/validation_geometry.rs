@@ -3,7 +3,9 @@
 mod common;
 
 use proptest::prelude::*;
-use wakegait_core::geometry::{BladeElements, Planform, Side, Wing, WingParams, armwing_tip_chord};
+use wakegait_core::geometry::{
+    BladeElements, Mount, Planform, Side, Wing, WingParams, armwing_tip_chord,
+};
 use wakegait_core::kinematics::{Morphing, presets};
 use wakegait_core::simulation::simulate;
 
@@ -16,6 +18,7 @@ fn armwing(c_p: f64, sweep_deg: f64) -> WingParams {
             proximal_chord: c_p,
             distal_sweep: sweep_deg.to_radians(),
         },
+        mount: Mount::CENTRE_LINE,
     }
 }
 

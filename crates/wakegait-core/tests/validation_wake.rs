@@ -76,11 +76,20 @@ fn vortex_lines_do_not_end_at_lattice_nodes() {
     // ring sums telescope). Tolerance: round-off of a handful of additions, 1e-12 of max |Γ|.
     // Also with a wake time step of 3 steps, ending between sheds (step 47, last row shed at
     // 45): the bound ring then reaches back from the quarter chord to that row.
+    // Every case here is on Aerobat's mount: the body elements bridge the 38 mm gap between the
+    // wing roots (DESIGN.md §3), so the balance also holds at the root nodes; the three-axes
+    // armwing feathers its roots out of the symmetry plane.
     let mut between = flapping_case(WakeMode::Free);
     between.wake.shed_interval = 3;
     between.solver.steps = 47;
-    for case in [flapping_case(WakeMode::Free), between] {
-        check_node_balance(&final_lattice(&simulate(&case, &mut |_| {}).unwrap()));
+    for case in [
+        flapping_case(WakeMode::Free),
+        between,
+        armwing_case(12, 24, 2),
+    ] {
+        let r = simulate(&case, &mut |_| {}).unwrap();
+        assert!(r.wing.root_gap > 0.03, "a body gap");
+        check_node_balance(&final_lattice(&r));
     }
 }
 

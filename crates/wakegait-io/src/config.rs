@@ -12,7 +12,7 @@ use thiserror::Error;
 use wakegait_core::ParamError;
 use wakegait_core::aero::AeroParams;
 use wakegait_core::biot_savart::CoreModel;
-use wakegait_core::geometry::{BladeElements, Planform, Wing, WingParams};
+use wakegait_core::geometry::{BladeElements, Mount, Planform, Wing, WingParams};
 use wakegait_core::kinematics::{
     BodyParams, FourierSeries, GaitParams, Morphing, ShapeFunctions, presets,
 };
@@ -122,6 +122,18 @@ pub struct RawWing {
     pub proximal_span: Option<f64>,
     pub proximal_chord: Option<f64>,
     pub distal_sweep_deg: Option<f64>,
+    /// Shoulder geometry: "aerobat" (default for the linkage presets) or "straight" (default
+    /// for "rigid").
+    pub mount: Option<RawMount>,
+    /// Gap between the shoulders of a straight mount \[m\] (default 0: the centre line).
+    pub body_gap: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawMount {
+    Aerobat,
+    Straight,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -423,7 +435,9 @@ fn check_int(ctx: &str, field: &str, v: i64, lo: i64, hi: i64) -> Result<usize, 
     }
 }
 
-/// Converts a degree series override on top of a preset series (radians).
+/// Converts a degree series override (radians). An override replaces the preset's whole series
+/// of that variable: keys it does not name are zero (no mean, no cos or sin terms), never the
+/// preset's.
 fn series(
     ctx: &str,
     field: &str,
@@ -459,17 +473,55 @@ fn series(
         Some(m) => {
             check_range(ctx, &format!("{field}.mean"), m, -180.0, 180.0, false)?.to_radians()
         }
-        None => preset.mean,
+        None => 0.0,
     };
     let cos = match &raw.cos {
         Some(c) => conv("cos", c)?,
-        None => preset.cos,
+        None => vec![],
     };
     let sin = match &raw.sin {
         Some(s) => conv("sin", s)?,
-        None => preset.sin,
+        None => vec![],
     };
     Ok(FourierSeries { mean, cos, sin })
+}
+
+/// `wing.mount` and `wing.body_gap`: Aerobat's shoulders for the presets built on its linkage,
+/// the centre line for `rigid` (DESIGN.md §3, §4).
+fn validate_mount(
+    ctx: &str,
+    wr: &RawWing,
+    kind: RawMorphing,
+    span: f64,
+) -> Result<Mount, ConfigError> {
+    let default = if kind == RawMorphing::Rigid {
+        RawMount::Straight
+    } else {
+        RawMount::Aerobat
+    };
+    Ok(match wr.mount.unwrap_or(default) {
+        RawMount::Aerobat => {
+            if wr.body_gap.is_some() {
+                return Err(ConfigError::invalid(
+                    ctx,
+                    "wing.body_gap",
+                    "(set)",
+                    "only with wing.mount = \"straight\" (Aerobat's gap follows from its shoulders)",
+                ));
+            }
+            Mount::Aerobat
+        }
+        RawMount::Straight => Mount::Straight {
+            body_gap: check_range(
+                ctx,
+                "wing.body_gap",
+                wr.body_gap.unwrap_or(0.0),
+                0.0,
+                0.5 * span,
+                false,
+            )?,
+        },
+    })
 }
 
 fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
@@ -565,11 +617,18 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
             .to_radians(),
         },
     };
+    let kind = raw
+        .gait
+        .as_ref()
+        .and_then(|g| g.morphing)
+        .unwrap_or(RawMorphing::ThreeAxes);
+    let mount = validate_mount(ctx, &wr, kind, span)?;
     let wing = WingParams {
         span,
         mean_chord,
         proximal_span,
         planform,
+        mount,
     };
     let checked_wing = Wing::new(wing).map_err(|e| ConfigError::from_param(ctx, e))?;
 
@@ -591,7 +650,6 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         false,
     )?
     .to_radians();
-    let kind = gr.morphing.unwrap_or(RawMorphing::ThreeAxes);
     let shape = gr.shape.clone().unwrap_or_default();
     let forbid = |key: &str, present: bool, why: &str| -> Result<(), ConfigError> {
         if present {

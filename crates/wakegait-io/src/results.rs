@@ -42,23 +42,27 @@ pub fn circulation_csv(r: &SimulationResult) -> String {
     s
 }
 
-/// `t,phase_deg,humerus_deg,radius_deg,sweep_deg,pitch_deg` of the left wing, plus the right
-/// wing's angles (`right_*`).
+/// `t,phase_deg,humerus_deg,radius_deg,sweep_deg,pitch_deg` of the left wing, `tip_x,tip_y,tip_z`
+/// (the left wing tip's quarter chord in the body frame \[m\]), plus the right wing's angles
+/// (`right_*`).
 pub fn kinematics_csv(r: &SimulationResult) -> String {
     let mut s = String::from(
-        "t,phase_deg,humerus_deg,radius_deg,sweep_deg,pitch_deg,right_humerus_deg,right_radius_deg,right_sweep_deg,right_pitch_deg\n",
+        "t,phase_deg,humerus_deg,radius_deg,sweep_deg,pitch_deg,tip_x,tip_y,tip_z,right_humerus_deg,right_radius_deg,right_sweep_deg,right_pitch_deg\n",
     );
     for rec in &r.records {
         let (l, q) = (rec.left, rec.right);
         let _ = writeln!(
             s,
-            "{:.9e},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            "{:.9e},{:.6},{:.6},{:.6},{:.6},{:.6},{:.9e},{:.9e},{:.9e},{:.6},{:.6},{:.6},{:.6}",
             rec.t,
             rec.phase.to_degrees(),
             l.humerus.to_degrees(),
             l.radius.to_degrees(),
             l.sweep.to_degrees(),
             l.pitch.to_degrees(),
+            rec.left_tip.x,
+            rec.left_tip.y,
+            rec.left_tip.z,
             q.humerus.to_degrees(),
             q.radius.to_degrees(),
             q.sweep.to_degrees(),

@@ -43,19 +43,19 @@ fn paper_case_vortex_strength_ordering() {
     );
     // The seed also reports the robot's downstroke vortices larger than the rectangular
     // three-axes wing's. The model disagrees (README, "Paper comparison"): the designed armwing
-    // (c_p = 0.1748 m > c̄, tip chord 0.1045 m) carries less chord where the wing moves
+    // (c_p = 0.1763 m > c̄, tip chord 0.0976 m) carries less chord where the wing moves
     // fastest, and the linear model's Γ = ½ U c C_L follows the chord, so its downstroke peak
-    // is 3 % lower. Pinned at today's values (regression pin, 1e-3 relative: RK4 and the
-    // sub-step choice change them by < 1e-5).
+    // is 4.5 % lower. Pinned at today's values on Aerobat's wing pose with half-strokes by the
+    // tip (regression pin, 1e-3 relative: the time integrator changes them by < 1e-5).
     assert!(
         robot_down < rect_down,
         "documented disagreement: robot {robot_down} vs rectangular {rect_down}"
     );
     // Sign-resolved (README): the negative-lift vortex is weakest for the one-axis wing. Pins.
     for (name, pin) in [
-        ("one-axis-rectangular", 0.10505),
-        ("three-axes-rectangular", 0.12732),
-        ("three-axes-robot", 0.12099),
+        ("one-axis-rectangular", 0.07685),
+        ("three-axes-rectangular", 0.09738),
+        ("three-axes-robot", 0.09161),
     ] {
         let got = negative(name);
         assert!(
@@ -64,11 +64,11 @@ fn paper_case_vortex_strength_ordering() {
         );
     }
     for (got, pin) in [
-        (one_up, 0.17495),
-        (rect_up, 0.15678),
-        (robot_up, 0.15102),
-        (rect_down, 0.14923),
-        (robot_down, 0.14458),
+        (one_up, 0.13321),
+        (rect_up, 0.11931),
+        (robot_up, 0.11403),
+        (rect_down, 0.12232),
+        (robot_down, 0.11680),
     ] {
         assert!((got - pin).abs() < 1e-3 * pin, "pin {pin}: measured {got}");
     }

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use wakegait_core::aero::AeroParams;
-use wakegait_core::geometry::{Planform, WingParams};
+use wakegait_core::geometry::{Mount, Planform, WingParams};
 use wakegait_core::kinematics::{BodyParams, FourierSeries, GaitParams, Morphing};
 use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::wake::{WakeMode, WakeParams};
@@ -31,6 +31,7 @@ pub fn rigid_case(planform: Planform, span: f64, mean_chord: f64, alpha: f64) ->
             mean_chord,
             proximal_span: 0.25 * span,
             planform,
+            mount: Mount::CENTRE_LINE,
         },
         gait: GaitParams::symmetric(
             1.0,
@@ -74,6 +75,7 @@ pub fn paper_case(
             mean_chord: 0.15,
             proximal_span: 0.05,
             planform,
+            mount: Mount::Aerobat,
         },
         gait: GaitParams::symmetric(f, 0.0, morphing),
         body: BodyParams {
