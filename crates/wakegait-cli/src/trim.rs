@@ -27,7 +27,10 @@ fn run_err(case: &Case) -> impl Fn(wakegait_core::simulation::SimError) -> Failu
 /// Evaluation grid of the trim: the case's steps per cycle and cycles (at least 3, so the
 /// Wagner lag states have settled into the periodic motion).
 fn trim_grid(case: &Case) -> (usize, usize) {
-    (case.steps_per_cycle, (case.cycles().round() as usize).max(3))
+    (
+        case.steps_per_cycle,
+        (case.cycles().round() as usize).max(3),
+    )
 }
 
 /// The trim of one case at its speed.
@@ -105,10 +108,17 @@ pub fn trim_command(path: &Path, out: &Path) -> Result<(), Failure> {
                 t.residual[2]
             );
         } else {
-            println!("{}: no trim at {:.2} m/s: {}", case.name, case.params.body.speed, t.reason);
+            println!(
+                "{}: no trim at {:.2} m/s: {}",
+                case.name, case.params.body.speed, t.reason
+            );
         }
     }
-    eprintln!("wrote trim.json for {} case(s) to {}", cases.len(), out.display());
+    eprintln!(
+        "wrote trim.json for {} case(s) to {}",
+        cases.len(),
+        out.display()
+    );
     Ok(())
 }
 
@@ -132,8 +142,14 @@ pub fn run_free(case: &Case) -> Result<Option<(FreeFlightResult, Value)>, Failur
                     case.name, t.reason
                 )));
             }
-            let model = TrimModel::from_trim(&case.params, &fm.free.mass, fm.free.gravity, &t, trim_grid(case))
-                .map_err(run_err(case))?;
+            let model = TrimModel::from_trim(
+                &case.params,
+                &fm.free.mass,
+                fm.free.gravity,
+                &t,
+                trim_grid(case),
+            )
+            .map_err(run_err(case))?;
             let mut gov = Governor::new(
                 GovernorParams {
                     pitch_band: g.pitch_band,
@@ -149,8 +165,7 @@ pub fn run_free(case: &Case) -> Result<Option<(FreeFlightResult, Value)>, Failur
             let r = simulate_free(&case.params, &free, &mut |c| gov.update(c), &mut |_| {})
                 .map_err(run_err(case))?;
             extra["trim"] = trim_json(case, &t);
-            extra["governor_decisions_infeasible"] =
-                json!(gov.log.iter().filter(|d| !d.2).count());
+            extra["governor_decisions_infeasible"] = json!(gov.log.iter().filter(|d| !d.2).count());
             r
         }
     };
@@ -158,10 +173,20 @@ pub fn run_free(case: &Case) -> Result<Option<(FreeFlightResult, Value)>, Failur
     let pitch: Vec<f64> = tr.iter().map(|s| s.euler[1].to_degrees()).collect();
     let sink: Vec<f64> = tr.iter().map(|s| -s.body.velocity.z).collect();
     let fold = |v: &[f64], f: fn(f64, f64) -> f64, init: f64| v.iter().copied().fold(init, f);
-    extra["pitch_range_deg"] = json!([fold(&pitch, f64::min, f64::INFINITY), fold(&pitch, f64::max, f64::NEG_INFINITY)]);
-    extra["sink_rate_range_mps"] = json!([fold(&sink, f64::min, f64::INFINITY), fold(&sink, f64::max, f64::NEG_INFINITY)]);
+    extra["pitch_range_deg"] = json!([
+        fold(&pitch, f64::min, f64::INFINITY),
+        fold(&pitch, f64::max, f64::NEG_INFINITY)
+    ]);
+    extra["sink_rate_range_mps"] = json!([
+        fold(&sink, f64::min, f64::INFINITY),
+        fold(&sink, f64::max, f64::NEG_INFINITY)
+    ]);
     if let Some(last) = tr.last() {
-        extra["final_position_m"] = json!([last.body.position.x, last.body.position.y, last.body.position.z]);
+        extra["final_position_m"] = json!([
+            last.body.position.x,
+            last.body.position.y,
+            last.body.position.z
+        ]);
     }
     Ok(Some((result, extra)))
 }
@@ -226,7 +251,10 @@ pub fn write_free_outputs(dir: &Path, case: &Case, r: &FreeFlightResult) -> Resu
         ..Default::default()
     };
     let mut panels = vec![
-        panel("height z [m]", vec![Series::new("z", t.clone(), col(&|s| s.body.position.z))]),
+        panel(
+            "height z [m]",
+            vec![Series::new("z", t.clone(), col(&|s| s.body.position.z))],
+        ),
         panel(
             "attitude [deg]",
             vec![
@@ -242,10 +270,17 @@ pub fn write_free_outputs(dir: &Path, case: &Case, r: &FreeFlightResult) -> Resu
                 Series::new("sink −ż", t.clone(), col(&|s| -s.body.velocity.z)),
             ],
         ),
-        panel("primer frequency [Hz]", vec![Series::new("f", t.clone(), col(&|s| s.primer.frequency))]),
+        panel(
+            "primer frequency [Hz]",
+            vec![Series::new("f", t.clone(), col(&|s| s.primer.frequency))],
+        ),
         panel(
             "primer sweep offset [deg]",
-            vec![Series::new("Δψ", t.clone(), col(&|s| s.primer.sweep_offset.to_degrees()))],
+            vec![Series::new(
+                "Δψ",
+                t.clone(),
+                col(&|s| s.primer.sweep_offset.to_degrees()),
+            )],
         ),
     ];
     if let Some(g) = &case.flight_model.governor {
@@ -253,7 +288,10 @@ pub fn write_free_outputs(dir: &Path, case: &Case, r: &FreeFlightResult) -> Resu
             (g.pitch_band.0.to_degrees(), "pitch band".into()),
             (g.pitch_band.1.to_degrees(), String::new()),
         ];
-        panels[2].hlines = vec![(g.sink_band.0, "sink band".into()), (g.sink_band.1, String::new())];
+        panels[2].hlines = vec![
+            (g.sink_band.0, "sink band".into()),
+            (g.sink_band.1, String::new()),
+        ];
     }
     let chart = LineChart {
         title: format!("{}: free flight", case.name),
@@ -263,7 +301,8 @@ pub fn write_free_outputs(dir: &Path, case: &Case, r: &FreeFlightResult) -> Resu
     };
     let figs = dir.join("figures");
     std::fs::create_dir_all(&figs).map_err(io(&figs))?;
-    let png = line_chart(&chart).map_err(|e| Failure::Run(format!("figure trajectory.png: {e}")))?;
+    let png =
+        line_chart(&chart).map_err(|e| Failure::Run(format!("figure trajectory.png: {e}")))?;
     let file = figs.join("trajectory.png");
     write_atomic(&file, &png).map_err(io(&file))
 }

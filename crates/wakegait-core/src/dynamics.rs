@@ -81,16 +81,15 @@
 use nalgebra::{Matrix3, UnitQuaternion};
 
 use crate::NumericalError;
+use crate::ParamError;
 use crate::aero::{AeroInput, AeroOutputs, AeroParams, LiftingLine, chordwise_airspeed};
 use crate::biot_savart::Segments;
-use crate::geometry::{BladeElements, Side, Wing};
+use crate::geometry::{BladeElements, Side, Wing, WingParams};
 use crate::kinematics::{
-    BodyState, Detail, GaitParams, Kinematics, Morphing, ShapeState, V3, WingState,
-    segment_frames,
+    BodyState, Detail, GaitParams, Kinematics, Morphing, ShapeState, V3, WingState, segment_frames,
 };
 use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, StepRecord};
 use crate::wake::{AgeLimit, BoundLattice, Wake, WakeMode};
-use crate::ParamError;
 
 /// Standard gravity g0 [m/s²] (CGPM 1901).
 pub const STANDARD_GRAVITY: f64 = 9.806_65;
@@ -199,10 +198,15 @@ struct Part {
     omega_rel: V3,
 }
 
-fn parts(mp: &MassProperties, left: &ShapeState, right: &ShapeState, lp: f64) -> [Part; 5] {
+fn parts(
+    mp: &MassProperties,
+    left: &ShapeState,
+    right: &ShapeState,
+    wing: &WingParams,
+) -> [Part; 5] {
     let m = Matrix3::from_diagonal(&V3::new(1.0, -1.0, 1.0));
     let seg = |shape: &ShapeState, side: Side, k: usize, s: &SegmentMass| {
-        let f = segment_frames(shape, lp, side)[k];
+        let f = segment_frames(shape, wing.proximal_span, &wing.mount, side)[k];
         let (c_loc, i_loc) = match side {
             Side::Left => (s.com, Matrix3::from_diagonal(&s.inertia)),
             Side::Right => (m * s.com, m * Matrix3::from_diagonal(&s.inertia) * m),
@@ -231,17 +235,26 @@ fn parts(mp: &MassProperties, left: &ShapeState, right: &ShapeState, lp: f64) ->
     ]
 }
 
-/// Composite mass properties at shapes `left`, `right` (proximal span `lp` \[m\]).
-pub fn composite(mp: &MassProperties, left: &ShapeState, right: &ShapeState, lp: f64) -> Composite {
-    let parts = parts(mp, left, right, lp);
+/// Composite mass properties at shapes `left`, `right` of wing `wing`.
+pub fn composite(
+    mp: &MassProperties,
+    left: &ShapeState,
+    right: &ShapeState,
+    wing: &WingParams,
+) -> Composite {
+    let parts = parts(mp, left, right, wing);
     let mass: f64 = parts.iter().map(|p| p.mass).sum();
     let com = parts.iter().fold(V3::zeros(), |a, p| a + p.com * p.mass) / mass;
-    let com_rate = parts.iter().fold(V3::zeros(), |a, p| a + p.com_rate * p.mass) / mass;
+    let com_rate = parts
+        .iter()
+        .fold(V3::zeros(), |a, p| a + p.com_rate * p.mass)
+        / mass;
     let mut inertia = Matrix3::zeros();
     let mut h = V3::zeros();
     for p in &parts {
         let d = p.com - com;
-        inertia += p.inertia + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * p.mass;
+        inertia +=
+            p.inertia + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * p.mass;
         h += d.cross(&(p.com_rate - com_rate)) * p.mass + p.inertia * p.omega_rel;
     }
     Composite {
@@ -262,9 +275,9 @@ pub fn system_momentum(
     body: &BodyState,
     left: &ShapeState,
     right: &ShapeState,
-    lp: f64,
+    wing: &WingParams,
 ) -> (V3, V3, V3) {
-    let parts = parts(mp, left, right, lp);
+    let parts = parts(mp, left, right, wing);
     let r = body.attitude;
     let x: Vec<V3> = parts.iter().map(|p| body.position + r * p.com).collect();
     let v: Vec<V3> = parts
@@ -306,7 +319,8 @@ pub struct Primer {
 pub const PRIMER_LEN: usize = 3;
 
 /// Names of the primer components, in [`Primer::to_array`] order (CSV headers).
-pub const PRIMER_NAMES: [&str; PRIMER_LEN] = ["frequency_hz", "amplitude_scale", "sweep_offset_deg"];
+pub const PRIMER_NAMES: [&str; PRIMER_LEN] =
+    ["frequency_hz", "amplitude_scale", "sweep_offset_deg"];
 
 impl Primer {
     pub fn to_array(&self) -> [f64; PRIMER_LEN] {
@@ -514,7 +528,7 @@ impl BodyModel<'_> {
 
     fn composite(&self, t: f64) -> Result<Composite, NumericalError> {
         let (l, r) = self.shapes(t)?;
-        Ok(composite(self.mass, &l, &r, self.kin.wing.params.proximal_span))
+        Ok(composite(self.mass, &l, &r, &self.kin.wing.params))
     }
 
     fn derive(&self, t: f64, x: &MomentumState) -> Result<Derived, NumericalError> {
@@ -544,7 +558,8 @@ impl BodyModel<'_> {
     fn state_of(&self, t: f64, body: &BodyState) -> Result<MomentumState, NumericalError> {
         let c = self.composite(t)?;
         let r = body.attitude;
-        let q = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r));
+        let q =
+            UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r));
         Ok(MomentumState {
             com: body.position + r * c.com,
             momentum: (body.velocity + r * (body.angular_velocity.cross(&c.com) + c.com_rate))
@@ -770,6 +785,8 @@ fn loads(
         phase: ws.phase,
         left: ws.left,
         right: ws.right,
+        left_tip: ws.left_tip,
+        left_tip_velocity: ws.left_tip_velocity,
         force,
         moment,
         gamma: out.gamma.clone(),
@@ -831,7 +848,8 @@ pub fn simulate_free(
         let mut probe = kin.clone();
         probe.body.speed = free.initial.velocity.norm().max(case.body.speed);
         let mut scratch = AeroOutputs::default();
-        let m = crate::simulation::stable_substeps(&probe, &ll, &case.aero, dt, steps, &mut scratch)?;
+        let m =
+            crate::simulation::stable_substeps(&probe, &ll, &case.aero, dt, steps, &mut scratch)?;
         let (mut ws, mut input, mut u_max) = (WingState::default(), AeroInput::default(), 0.0_f64);
         let period = probe.gait.period();
         for k in 0..64 {
@@ -919,7 +937,9 @@ pub fn simulate_free(
             .iter()
             .flat_map(|i| i.airspeed.iter())
             .fold(0.0_f64, |a, &b| a.max(b));
-        let m = ((substeps as f64) * u_now / probe_airspeed).ceil().max(substeps as f64);
+        let m = ((substeps as f64) * u_now / probe_airspeed)
+            .ceil()
+            .max(substeps as f64);
         if m > crate::simulation::MAX_SUBSTEPS as f64 {
             return Err(NumericalError::Exploded {
                 quantity: "RK4 sub-steps needed for stability (free flight)",
@@ -940,7 +960,9 @@ pub fn simulate_free(
         // dw/dt of the added mass is computed once per step, at the predicted state, and reused
         // for the corrected load (the two body states differ by O(Δt³)).
         let mut accel = None;
-        let rec_p = loads(step, &kin, &ws1, &b1p, rates_p, &ll, &out, &in1, dt, &mut accel)?;
+        let rec_p = loads(
+            step, &kin, &ws1, &b1p, rates_p, &ll, &out, &in1, dt, &mut accel,
+        )?;
         // 4. Corrector: the load linear between t0 and t1.
         let corr = Load {
             force: f0,
@@ -954,7 +976,9 @@ pub fn simulate_free(
         fill_input(&ws1, &case.aero, &mut in1);
         ll.outputs(&xi, &in1, &mut out);
         let rates = (V3::zeros(), V3::zeros());
-        let rec = loads(step, &kin, &ws1, &b1, rates, &ll, &out, &in1, dt, &mut accel)?;
+        let rec = loads(
+            step, &kin, &ws1, &b1, rates, &ll, &out, &in1, dt, &mut accel,
+        )?;
         (f_prev, m_prev) = (f0, m0);
         (f0, m0) = (rec.force, rec.moment);
         records.push(rec);

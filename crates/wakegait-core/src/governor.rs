@@ -104,7 +104,13 @@ pub struct Governor {
 }
 
 /// Predicted (pitch, sink) samples over the horizon for state `s0` and primer deviation `dw`.
-fn predict(model: &TrimModel, s0: [f64; 4], dw: [f64; PRIMER_LEN], period: f64, cycles: usize) -> Vec<(f64, f64)> {
+fn predict(
+    model: &TrimModel,
+    s0: [f64; 4],
+    dw: [f64; PRIMER_LEN],
+    period: f64,
+    cycles: usize,
+) -> Vec<(f64, f64)> {
     let j = &model.jacobian;
     let per_cycle = 20;
     let h = period / per_cycle as f64;
@@ -162,7 +168,9 @@ impl Governor {
         let star = m.primer.to_array();
         let lo = self.params.lower.to_array();
         let hi = self.params.upper.to_array();
-        let width: Vec<f64> = (0..PRIMER_LEN).map(|i| (hi[i] - lo[i]).max(1e-12)).collect();
+        let width: Vec<f64> = (0..PRIMER_LEN)
+            .map(|i| (hi[i] - lo[i]).max(1e-12))
+            .collect();
         let fixed: Vec<bool> = (0..PRIMER_LEN).map(|i| hi[i] - lo[i] <= 1e-12).collect();
         let period = 1.0 / c.primer.frequency.max(1e-6);
         let cycles = self.params.horizon_cycles.max(1);
@@ -192,8 +200,10 @@ impl Governor {
         };
         let mut half: Vec<([f64; PRIMER_LEN], f64)> = Vec::new();
         for k in 0..base.len() {
-            let gth: [f64; PRIMER_LEN] = std::array::from_fn(|i| if fixed[i] { 0.0 } else { sens[i][k].0 });
-            let gs: [f64; PRIMER_LEN] = std::array::from_fn(|i| if fixed[i] { 0.0 } else { sens[i][k].1 });
+            let gth: [f64; PRIMER_LEN] =
+                std::array::from_fn(|i| if fixed[i] { 0.0 } else { sens[i][k].0 });
+            let gs: [f64; PRIMER_LEN] =
+                std::array::from_fn(|i| if fixed[i] { 0.0 } else { sens[i][k].1 });
             let neg = |g: [f64; PRIMER_LEN]| g.map(|v| -v);
             half.push((gth, p.pitch_band.1 - base[k].0));
             half.push((neg(gth), base[k].0 - p.pitch_band.0));
@@ -214,7 +224,11 @@ impl Governor {
         };
         let to_primer = |x: &[f64; PRIMER_LEN]| {
             Primer::from_array(std::array::from_fn(|i| {
-                if fixed[i] { star[i].clamp(lo[i], hi[i]) } else { star[i] + x[i] * width[i] }
+                if fixed[i] {
+                    star[i].clamp(lo[i], hi[i])
+                } else {
+                    star[i] + x[i] * width[i]
+                }
             }))
         };
         let (chosen, ok) = match x {
@@ -228,7 +242,11 @@ impl Governor {
                         for d in 0..n {
                             let idx = [a, b, d];
                             let x: [f64; PRIMER_LEN] = std::array::from_fn(|i| {
-                                if fixed[i] { 0.0 } else { xlo[i] + (xhi[i] - xlo[i]) * idx[i] as f64 / (n - 1) as f64 }
+                                if fixed[i] {
+                                    0.0
+                                } else {
+                                    xlo[i] + (xhi[i] - xlo[i]) * idx[i] as f64 / (n - 1) as f64
+                                }
                             });
                             let v = half.iter().fold(0.0_f64, |v, (g, b)| v.max(dot(g, &x) - b));
                             let dist = x.iter().map(|v| v * v).sum::<f64>();

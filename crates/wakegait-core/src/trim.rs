@@ -107,11 +107,13 @@ pub fn cycle_mean(
     c.solver.steps = steps_per_cycle * cycles;
     let r = simulate(&c, &mut |_| {})?;
     let last = r.last_cycle(steps_per_cycle);
-    let lp = c.wing.proximal_span;
     let rb = c.body.state(0.0, 0.0, 0.0).attitude;
-    let (mut f, mut tau) = (crate::kinematics::V3::zeros(), crate::kinematics::V3::zeros());
+    let (mut f, mut tau) = (
+        crate::kinematics::V3::zeros(),
+        crate::kinematics::V3::zeros(),
+    );
     for rec in last {
-        let comp = composite(mass, &rec.left, &rec.right, lp);
+        let comp = composite(mass, &rec.left, &rec.right, &c.wing);
         f += rec.force;
         tau += rec.moment - (rb * comp.com).cross(&rec.force);
     }
@@ -204,14 +206,20 @@ pub fn trim(
         // Forward-difference Jacobian (stepping inwards at an upper bound).
         for j in 0..unknowns {
             let mut zp = z;
-            let h = if z[j] + steps[j] > hi[j] { -steps[j] } else { steps[j] };
+            let h = if z[j] + steps[j] > hi[j] {
+                -steps[j]
+            } else {
+                steps[j]
+            };
             zp[j] += h;
             let cp = eval(&zp)?;
             for i in 0..3 {
                 jac[i][j] = (cp.acceleration[i] - r[i]) / h;
             }
         }
-        let Some(dz) = solve(&jac, &r, unknowns) else { break };
+        let Some(dz) = solve(&jac, &r, unknowns) else {
+            break;
+        };
         // Backtracking on |r|² along the projected Newton direction.
         let mut lambda = 1.0;
         let mut improved = false;
@@ -240,7 +248,12 @@ pub fn trim(
     // Full Jacobian at the answer (θ, f, κ, Δψ) for the governor's sensitivities.
     let (p_end, th_end) = to_point(&z);
     let mut jacobian = [[0.0; 4]; 3];
-    let base = [th_end, p_end.frequency, p_end.amplitude_scale, p_end.sweep_offset];
+    let base = [
+        th_end,
+        p_end.frequency,
+        p_end.amplitude_scale,
+        p_end.sweep_offset,
+    ];
     let hs = [1e-4, 1e-3 * p_end.frequency, 1e-3, 1e-4];
     for j in 0..4 {
         if j == 3 && !sweep {

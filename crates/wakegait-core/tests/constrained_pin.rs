@@ -40,16 +40,21 @@ fn bits() -> Vec<String> {
     r.records
         .iter()
         .map(|s| {
-            [s.force.x, s.force.y, s.force.z, s.moment.x, s.moment.y, s.moment.z]
-                .iter()
-                .map(|v| format!("{:016x}", v.to_bits()))
-                .collect::<Vec<_>>()
-                .join(" ")
+            [
+                s.force.x, s.force.y, s.force.z, s.moment.x, s.moment.y, s.moment.z,
+            ]
+            .iter()
+            .map(|v| format!("{:016x}", v.to_bits()))
+            .collect::<Vec<_>>()
+            .join(" ")
         })
         .collect()
 }
 
-const PIN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/constrained_forces/forces.txt");
+const PIN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/constrained_forces/forces.txt"
+);
 
 #[test]
 fn constrained_body_reproduces_the_pinned_forces_bit_for_bit() {
@@ -62,6 +67,9 @@ fn constrained_body_reproduces_the_pinned_forces_bit_for_bit() {
     let pinned: Vec<&str> = pinned.lines().collect();
     assert_eq!(pinned.len(), now.len(), "number of steps");
     for (k, (a, b)) in now.iter().zip(&pinned).enumerate() {
-        assert_eq!(a, b, "forces/moments at step {k} differ from the pin (bit patterns)");
+        assert_eq!(
+            a, b,
+            "forces/moments at step {k} differ from the pin (bit patterns)"
+        );
     }
 }

@@ -12,19 +12,19 @@ use thiserror::Error;
 use wakegait_core::ParamError;
 use wakegait_core::aero::AeroParams;
 use wakegait_core::biot_savart::CoreModel;
-use wakegait_core::geometry::{BladeElements, Planform, Wing, WingParams};
-use wakegait_core::kinematics::{
-    BodyParams, FourierSeries, GaitParams, Morphing, ShapeFunctions, presets,
-};
-use wakegait_core::linkage::LinkageParams;
-use wakegait_core::simulation::{CaseParams, SolverParams};
-use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
-use wakegait_core::wake::{AgeLimit, CoreGrowth, Precision, Symmetry, WakeMode, WakeParams};
 use wakegait_core::dynamics::{
     FlightDynamics, FreeFlightParams, MassProperties, Primer, STANDARD_GRAVITY, SegmentMass,
     attitude_from_euler,
 };
+use wakegait_core::geometry::{BladeElements, Mount, Planform, Wing, WingParams};
+use wakegait_core::kinematics::{
+    BodyParams, FourierSeries, GaitParams, Morphing, ShapeFunctions, presets,
+};
 use wakegait_core::kinematics::{BodyState, V3};
+use wakegait_core::linkage::LinkageParams;
+use wakegait_core::simulation::{CaseParams, SolverParams};
+use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
+use wakegait_core::wake::{AgeLimit, CoreGrowth, Precision, Symmetry, WakeMode, WakeParams};
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.
 pub const DEFAULT_CASE_TOML: &str = include_str!("default_case.toml");
@@ -134,6 +134,18 @@ pub struct RawWing {
     pub proximal_span: Option<f64>,
     pub proximal_chord: Option<f64>,
     pub distal_sweep_deg: Option<f64>,
+    /// Shoulder geometry: "aerobat" (default for the linkage presets) or "straight" (default
+    /// for "rigid").
+    pub mount: Option<RawMount>,
+    /// Gap between the shoulders of a straight mount \[m\] (default 0: the centre line).
+    pub body_gap: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawMount {
+    Aerobat,
+    Straight,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -440,7 +452,9 @@ fn check_int(ctx: &str, field: &str, v: i64, lo: i64, hi: i64) -> Result<usize, 
     }
 }
 
-/// Converts a degree series override on top of a preset series (radians).
+/// Converts a degree series override (radians). An override replaces the preset's whole series
+/// of that variable: keys it does not name are zero (no mean, no cos or sin terms), never the
+/// preset's.
 fn series(
     ctx: &str,
     field: &str,
@@ -476,17 +490,55 @@ fn series(
         Some(m) => {
             check_range(ctx, &format!("{field}.mean"), m, -180.0, 180.0, false)?.to_radians()
         }
-        None => preset.mean,
+        None => 0.0,
     };
     let cos = match &raw.cos {
         Some(c) => conv("cos", c)?,
-        None => preset.cos,
+        None => vec![],
     };
     let sin = match &raw.sin {
         Some(s) => conv("sin", s)?,
-        None => preset.sin,
+        None => vec![],
     };
     Ok(FourierSeries { mean, cos, sin })
+}
+
+/// `wing.mount` and `wing.body_gap`: Aerobat's shoulders for the presets built on its linkage,
+/// the centre line for `rigid` (DESIGN.md §3, §4).
+fn validate_mount(
+    ctx: &str,
+    wr: &RawWing,
+    kind: RawMorphing,
+    span: f64,
+) -> Result<Mount, ConfigError> {
+    let default = if kind == RawMorphing::Rigid {
+        RawMount::Straight
+    } else {
+        RawMount::Aerobat
+    };
+    Ok(match wr.mount.unwrap_or(default) {
+        RawMount::Aerobat => {
+            if wr.body_gap.is_some() {
+                return Err(ConfigError::invalid(
+                    ctx,
+                    "wing.body_gap",
+                    "(set)",
+                    "only with wing.mount = \"straight\" (Aerobat's gap follows from its shoulders)",
+                ));
+            }
+            Mount::Aerobat
+        }
+        RawMount::Straight => Mount::Straight {
+            body_gap: check_range(
+                ctx,
+                "wing.body_gap",
+                wr.body_gap.unwrap_or(0.0),
+                0.0,
+                0.5 * span,
+                false,
+            )?,
+        },
+    })
 }
 
 fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
@@ -582,11 +634,18 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
             .to_radians(),
         },
     };
+    let kind = raw
+        .gait
+        .as_ref()
+        .and_then(|g| g.morphing)
+        .unwrap_or(RawMorphing::ThreeAxes);
+    let mount = validate_mount(ctx, &wr, kind, span)?;
     let wing = WingParams {
         span,
         mean_chord,
         proximal_span,
         planform,
+        mount,
     };
     let checked_wing = Wing::new(wing).map_err(|e| ConfigError::from_param(ctx, e))?;
 
@@ -608,7 +667,6 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         false,
     )?
     .to_radians();
-    let kind = gr.morphing.unwrap_or(RawMorphing::ThreeAxes);
     let shape = gr.shape.clone().unwrap_or_default();
     let forbid = |key: &str, present: bool, why: &str| -> Result<(), ConfigError> {
         if present {
@@ -1058,10 +1116,22 @@ pub struct FlightModel {
     pub governor: Option<GovernorSettings>,
 }
 
-fn vec3(ctx: &str, field: &str, v: Option<&Vec<f64>>, default: V3, lo: f64, hi: f64) -> Result<V3, ConfigError> {
+fn vec3(
+    ctx: &str,
+    field: &str,
+    v: Option<&Vec<f64>>,
+    default: V3,
+    lo: f64,
+    hi: f64,
+) -> Result<V3, ConfigError> {
     let Some(v) = v else { return Ok(default) };
     if v.len() != 3 {
-        return Err(ConfigError::invalid(ctx, field, format!("{} values", v.len()), "3 values [x, y, z]"));
+        return Err(ConfigError::invalid(
+            ctx,
+            field,
+            format!("{} values", v.len()),
+            "3 values [x, y, z]",
+        ));
     }
     for (k, x) in v.iter().enumerate() {
         check_range(ctx, &format!("{field}[{k}]"), *x, lo, hi, false)?;
@@ -1069,10 +1139,22 @@ fn vec3(ctx: &str, field: &str, v: Option<&Vec<f64>>, default: V3, lo: f64, hi: 
     Ok(V3::new(v[0], v[1], v[2]))
 }
 
-fn band(ctx: &str, field: &str, v: Option<&Vec<f64>>, default: (f64, f64), lo: f64, hi: f64) -> Result<(f64, f64), ConfigError> {
+fn band(
+    ctx: &str,
+    field: &str,
+    v: Option<&Vec<f64>>,
+    default: (f64, f64),
+    lo: f64,
+    hi: f64,
+) -> Result<(f64, f64), ConfigError> {
     let Some(v) = v else { return Ok(default) };
     if v.len() != 2 || !(v[0] <= v[1]) {
-        return Err(ConfigError::invalid(ctx, field, format!("{v:?}"), "[lower, upper] with lower <= upper"));
+        return Err(ConfigError::invalid(
+            ctx,
+            field,
+            format!("{v:?}"),
+            "[lower, upper] with lower <= upper",
+        ));
     }
     Ok((
         check_range(ctx, &format!("{field}[0]"), v[0], lo, hi, false)?,
@@ -1082,40 +1164,140 @@ fn band(ctx: &str, field: &str, v: Option<&Vec<f64>>, default: (f64, f64), lo: f
 
 /// Validates `flight.dynamics`, the free-flight initial state keys of `[flight]`, `[body]`,
 /// `[primer]` and `[governor]` (DESIGN.md §8).
-pub fn validate_body(ctx: &str, raw: &RawCase, params: &CaseParams) -> Result<FlightModel, ConfigError> {
+pub fn validate_body(
+    ctx: &str,
+    raw: &RawCase,
+    params: &CaseParams,
+) -> Result<FlightModel, ConfigError> {
     let fl = raw.flight.clone().unwrap_or_default();
     let dynamics = match fl.dynamics.unwrap_or(RawDynamics::Constrained) {
         RawDynamics::Constrained => FlightDynamics::Constrained,
         RawDynamics::Free => FlightDynamics::Free,
     };
     if dynamics == FlightDynamics::Free && params.body.heave_amplitude != 0.0 {
-        return Err(ConfigError::invalid(ctx, "flight.heave_amplitude", params.body.heave_amplitude, "0 with flight.dynamics = \"free\" (heave is prescribed motion)"));
+        return Err(ConfigError::invalid(
+            ctx,
+            "flight.heave_amplitude",
+            params.body.heave_amplitude,
+            "0 with flight.dynamics = \"free\" (heave is prescribed motion)",
+        ));
     }
     let b = raw.body.clone().unwrap_or_default();
     let w = &params.wing;
     let d = MassProperties::aerobat(w.proximal_span, 0.5 * w.span - w.proximal_span);
     let big = 1e3;
     let mass = MassProperties {
-        body_mass: check_range(ctx, "body.mass", b.mass.unwrap_or(d.body_mass), 0.0, big, true)?,
+        body_mass: check_range(
+            ctx,
+            "body.mass",
+            b.mass.unwrap_or(d.body_mass),
+            0.0,
+            big,
+            true,
+        )?,
         body_com: vec3(ctx, "body.com", b.com.as_ref(), d.body_com, -big, big)?,
-        body_inertia: vec3(ctx, "body.inertia", b.inertia.as_ref(), d.body_inertia, 0.0, big)?,
+        body_inertia: vec3(
+            ctx,
+            "body.inertia",
+            b.inertia.as_ref(),
+            d.body_inertia,
+            0.0,
+            big,
+        )?,
         proximal: SegmentMass {
-            mass: check_range(ctx, "body.proximal_mass", b.proximal_mass.unwrap_or(d.proximal.mass), 0.0, big, false)?,
-            com: vec3(ctx, "body.proximal_com", b.proximal_com.as_ref(), d.proximal.com, -big, big)?,
-            inertia: vec3(ctx, "body.proximal_inertia", b.proximal_inertia.as_ref(), d.proximal.inertia, 0.0, big)?,
+            mass: check_range(
+                ctx,
+                "body.proximal_mass",
+                b.proximal_mass.unwrap_or(d.proximal.mass),
+                0.0,
+                big,
+                false,
+            )?,
+            com: vec3(
+                ctx,
+                "body.proximal_com",
+                b.proximal_com.as_ref(),
+                d.proximal.com,
+                -big,
+                big,
+            )?,
+            inertia: vec3(
+                ctx,
+                "body.proximal_inertia",
+                b.proximal_inertia.as_ref(),
+                d.proximal.inertia,
+                0.0,
+                big,
+            )?,
         },
         distal: SegmentMass {
-            mass: check_range(ctx, "body.distal_mass", b.distal_mass.unwrap_or(d.distal.mass), 0.0, big, false)?,
-            com: vec3(ctx, "body.distal_com", b.distal_com.as_ref(), d.distal.com, -big, big)?,
-            inertia: vec3(ctx, "body.distal_inertia", b.distal_inertia.as_ref(), d.distal.inertia, 0.0, big)?,
+            mass: check_range(
+                ctx,
+                "body.distal_mass",
+                b.distal_mass.unwrap_or(d.distal.mass),
+                0.0,
+                big,
+                false,
+            )?,
+            com: vec3(
+                ctx,
+                "body.distal_com",
+                b.distal_com.as_ref(),
+                d.distal.com,
+                -big,
+                big,
+            )?,
+            inertia: vec3(
+                ctx,
+                "body.distal_inertia",
+                b.distal_inertia.as_ref(),
+                d.distal.inertia,
+                0.0,
+                big,
+            )?,
         },
     };
     let deg = std::f64::consts::PI / 180.0;
-    let roll = check_range(ctx, "flight.roll_deg", fl.roll_deg.unwrap_or(0.0), -180.0, 180.0, false)? * deg;
-    let yaw = check_range(ctx, "flight.yaw_deg", fl.yaw_deg.unwrap_or(0.0), -180.0, 180.0, false)? * deg;
-    let climb = check_range(ctx, "flight.climb_rate", fl.climb_rate.unwrap_or(0.0), -100.0, 100.0, false)?;
-    let rates = vec3(ctx, "flight.rates_deg_s", fl.rates_deg_s.as_ref(), V3::zeros(), -1e5, 1e5)? * deg;
-    let gravity = check_range(ctx, "flight.gravity", fl.gravity.unwrap_or(STANDARD_GRAVITY), 0.0, 100.0, false)?;
+    let roll = check_range(
+        ctx,
+        "flight.roll_deg",
+        fl.roll_deg.unwrap_or(0.0),
+        -180.0,
+        180.0,
+        false,
+    )? * deg;
+    let yaw = check_range(
+        ctx,
+        "flight.yaw_deg",
+        fl.yaw_deg.unwrap_or(0.0),
+        -180.0,
+        180.0,
+        false,
+    )? * deg;
+    let climb = check_range(
+        ctx,
+        "flight.climb_rate",
+        fl.climb_rate.unwrap_or(0.0),
+        -100.0,
+        100.0,
+        false,
+    )?;
+    let rates = vec3(
+        ctx,
+        "flight.rates_deg_s",
+        fl.rates_deg_s.as_ref(),
+        V3::zeros(),
+        -1e5,
+        1e5,
+    )? * deg;
+    let gravity = check_range(
+        ctx,
+        "flight.gravity",
+        fl.gravity.unwrap_or(STANDARD_GRAVITY),
+        0.0,
+        100.0,
+        false,
+    )?;
     let attitude = attitude_from_euler(roll, params.body.pitch, yaw);
     let initial = BodyState {
         position: V3::zeros(),
@@ -1128,40 +1310,145 @@ pub fn validate_body(ctx: &str, raw: &RawCase, params: &CaseParams) -> Result<Fl
     let f0 = params.gait.frequency;
     let sweep_ok = matches!(params.gait.left, Morphing::ThreeAxes(_));
     let linkage = matches!(params.gait.left, Morphing::KineticSculpture(_));
-    let fb = band(ctx, "primer.frequency_bounds", pr.frequency_bounds.as_ref(), (0.5 * f0, 1.5 * f0), 1e-6, 1000.0)?;
-    let kb = band(ctx, "primer.amplitude_scale_bounds", pr.amplitude_scale_bounds.as_ref(), (1.0, 1.0), 0.0, 10.0)?;
+    let fb = band(
+        ctx,
+        "primer.frequency_bounds",
+        pr.frequency_bounds.as_ref(),
+        (0.5 * f0, 1.5 * f0),
+        1e-6,
+        1000.0,
+    )?;
+    let kb = band(
+        ctx,
+        "primer.amplitude_scale_bounds",
+        pr.amplitude_scale_bounds.as_ref(),
+        (1.0, 1.0),
+        0.0,
+        10.0,
+    )?;
     let sb_default = if sweep_ok { (-20.0, 20.0) } else { (0.0, 0.0) };
-    let sb = band(ctx, "primer.sweep_offset_bounds_deg", pr.sweep_offset_bounds_deg.as_ref(), sb_default, -90.0, 90.0)?;
+    let sb = band(
+        ctx,
+        "primer.sweep_offset_bounds_deg",
+        pr.sweep_offset_bounds_deg.as_ref(),
+        sb_default,
+        -90.0,
+        90.0,
+    )?;
     if !sweep_ok && (sb.0 != 0.0 || sb.1 != 0.0 || pr.sweep_offset_deg.is_some_and(|v| v != 0.0)) {
-        return Err(ConfigError::invalid(ctx, "primer.sweep_offset_deg", format!("{sb:?}"), "0 unless gait.morphing = \"three-axes\" (no sweep to offset)"));
+        return Err(ConfigError::invalid(
+            ctx,
+            "primer.sweep_offset_deg",
+            format!("{sb:?}"),
+            "0 unless gait.morphing = \"three-axes\" (no sweep to offset)",
+        ));
     }
     if linkage && (kb.0 != 1.0 || kb.1 != 1.0 || pr.amplitude_scale.is_some_and(|v| v != 1.0)) {
-        return Err(ConfigError::invalid(ctx, "primer.amplitude_scale", format!("{kb:?}"), "1 with gait.morphing = \"kinetic-sculpture\" (the links set the stroke)"));
+        return Err(ConfigError::invalid(
+            ctx,
+            "primer.amplitude_scale",
+            format!("{kb:?}"),
+            "1 with gait.morphing = \"kinetic-sculpture\" (the links set the stroke)",
+        ));
     }
     let primer = Primer {
-        frequency: check_range(ctx, "primer.frequency", pr.frequency.unwrap_or(f0), fb.0, fb.1, false)?,
-        amplitude_scale: check_range(ctx, "primer.amplitude_scale", pr.amplitude_scale.unwrap_or(1.0), kb.0, kb.1, false)?,
-        sweep_offset: check_range(ctx, "primer.sweep_offset_deg", pr.sweep_offset_deg.unwrap_or(0.0), sb.0, sb.1, false)? * deg,
+        frequency: check_range(
+            ctx,
+            "primer.frequency",
+            pr.frequency.unwrap_or(f0),
+            fb.0,
+            fb.1,
+            false,
+        )?,
+        amplitude_scale: check_range(
+            ctx,
+            "primer.amplitude_scale",
+            pr.amplitude_scale.unwrap_or(1.0),
+            kb.0,
+            kb.1,
+            false,
+        )?,
+        sweep_offset: check_range(
+            ctx,
+            "primer.sweep_offset_deg",
+            pr.sweep_offset_deg.unwrap_or(0.0),
+            sb.0,
+            sb.1,
+            false,
+        )? * deg,
     };
-    primer.apply(&params.gait).map_err(|e| ConfigError::from_param(ctx, e))?;
-    let primer_lower = Primer { frequency: fb.0, amplitude_scale: kb.0, sweep_offset: sb.0 * deg };
-    let primer_upper = Primer { frequency: fb.1, amplitude_scale: kb.1, sweep_offset: sb.1 * deg };
+    primer
+        .apply(&params.gait)
+        .map_err(|e| ConfigError::from_param(ctx, e))?;
+    let primer_lower = Primer {
+        frequency: fb.0,
+        amplitude_scale: kb.0,
+        sweep_offset: sb.0 * deg,
+    };
+    let primer_upper = Primer {
+        frequency: fb.1,
+        amplitude_scale: kb.1,
+        sweep_offset: sb.1 * deg,
+    };
 
     let gr = raw.governor.clone().unwrap_or_default();
     let governor = if gr.enabled.unwrap_or(false) {
         if dynamics != FlightDynamics::Free {
-            return Err(ConfigError::invalid(ctx, "governor.enabled", true, "only with flight.dynamics = \"free\""));
+            return Err(ConfigError::invalid(
+                ctx,
+                "governor.enabled",
+                true,
+                "only with flight.dynamics = \"free\"",
+            ));
         }
-        let pb = band(ctx, "governor.pitch_band_deg", gr.pitch_band_deg.as_ref(), (-90.0, 90.0), -90.0, 90.0)?;
+        let pb = band(
+            ctx,
+            "governor.pitch_band_deg",
+            gr.pitch_band_deg.as_ref(),
+            (-90.0, 90.0),
+            -90.0,
+            90.0,
+        )?;
         Some(GovernorSettings {
             pitch_band: (pb.0 * deg, pb.1 * deg),
-            sink_band: band(ctx, "governor.sink_rate_band", gr.sink_rate_band.as_ref(), (-1.0, 1.0), -100.0, 100.0)?,
-            horizon_cycles: check_int(ctx, "governor.horizon_cycles", gr.horizon_cycles.unwrap_or(2), 1, 100)?,
-            tightening: check_range(ctx, "governor.tightening", gr.tightening.unwrap_or(0.0), 0.0, 0.9, false)?,
+            sink_band: band(
+                ctx,
+                "governor.sink_rate_band",
+                gr.sink_rate_band.as_ref(),
+                (-1.0, 1.0),
+                -100.0,
+                100.0,
+            )?,
+            horizon_cycles: check_int(
+                ctx,
+                "governor.horizon_cycles",
+                gr.horizon_cycles.unwrap_or(2),
+                1,
+                100,
+            )?,
+            tightening: check_range(
+                ctx,
+                "governor.tightening",
+                gr.tightening.unwrap_or(0.0),
+                0.0,
+                0.9,
+                false,
+            )?,
         })
     } else {
         None
     };
-    let free = FreeFlightParams { mass, initial, gravity, primer };
-    Ok(FlightModel { dynamics, free, primer_lower, primer_upper, governor })
+    let free = FreeFlightParams {
+        mass,
+        initial,
+        gravity,
+        primer,
+    };
+    Ok(FlightModel {
+        dynamics,
+        free,
+        primer_lower,
+        primer_upper,
+        governor,
+    })
 }
