@@ -121,7 +121,7 @@ pub struct MassProperties {
 
 impl MassProperties {
     /// Aerobat (see the module docs for sources and estimates); `proximal_span` and
-    /// `distal_span` [m] set the segment rods' lengths and the hand link's COM.
+    /// `distal_span` \[m\] set the segment rods' lengths and the hand link's COM.
     pub fn aerobat(proximal_span: f64, distal_span: f64) -> Self {
         let box_inertia = |m: f64, a: f64, b: f64| m * (a * a + b * b) / 12.0;
         let (lx, ly, lz, mb) = (0.10, 0.04, 0.03, 0.030);
