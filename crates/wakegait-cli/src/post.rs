@@ -17,7 +17,9 @@ use wakegait_core::treecode::induced_velocity_summed;
 use wakegait_core::wake::{BoundLattice, Wake};
 use wakegait_io::atomic::write_atomic;
 use wakegait_io::config::Case;
-use wakegait_io::vtk::{DataArray, ImageData, PolyData, imagedata_xml, polydata_xml};
+use wakegait_io::vtk::{
+    DataArray, Encoding, ImageData, PolyData, imagedata_xml_encoded, polydata_xml_encoded,
+};
 use wakegait_plot::{
     Camera, ColorbarSpec, Colormap, MeshColor, Overlay, Polyline, Scene, SceneMesh, SectionPlot,
     compose_grid, render_scene, sections_figure,
@@ -273,7 +275,7 @@ pub fn post_process(
                     level.abs() as i64,
                     s.step
                 ));
-                let xml = polydata_xml(&mesh_to_polydata(&mesh))
+                let xml = polydata_xml_encoded(&mesh_to_polydata(&mesh), Encoding::ZlibF32)
                     .map_err(|e| Failure::Run(e.to_string()))?;
                 write_atomic(&path, xml.as_bytes()).map_err(io(&path))?;
             }
@@ -298,7 +300,8 @@ pub fn post_process(
                 dims: grid.dims,
                 point_data: vec![DataArray::scalars("omega_x", wx.clone())],
             };
-            let xml = imagedata_xml(&img).map_err(|e| Failure::Run(e.to_string()))?;
+            let xml = imagedata_xml_encoded(&img, Encoding::ZlibF32)
+                .map_err(|e| Failure::Run(e.to_string()))?;
             write_atomic(&path, xml.as_bytes()).map_err(io(&path))?;
         }
         let (wv, wt, _) = wing_mesh(&s.wing, &s.gamma);

@@ -194,10 +194,13 @@ pub fn wake_polydata(
     }
 }
 
-/// Writes `wing_NNNNN.vtp` and `wake_NNNNN.vtp` for every snapshot and the time-series
-/// indexes `wing.pvd`, `wake.pvd` (ParaView opens the .pvd files) into `dir`.
+/// Writes `wing_NNNNN.vtp` and `wake_NNNNN.vtp` (zlib-compressed binary) for every snapshot
+/// and the time-series indexes `wing.pvd`, `wake.pvd` (ParaView opens the .pvd files) into
+/// `dir`.
 pub fn write_vtk_series(dir: &Path, r: &SimulationResult) -> std::io::Result<()> {
-    use crate::vtk::{PvdEntry, polydata_xml, pvd_xml};
+    use crate::vtk::{Encoding, PvdEntry, pvd_xml};
+    let polydata_xml =
+        |p: &crate::vtk::PolyData| crate::vtk::polydata_xml_encoded(p, Encoding::ZlibF32);
     std::fs::create_dir_all(dir)?;
     let bad = |e: crate::vtk::VtkError| {
         std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string())

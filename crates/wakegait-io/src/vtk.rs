@@ -7,10 +7,15 @@
 //! against VTK 9.7.2), minus its optional `RangeMin`/`RangeMax` hints and empty sections:
 //!
 //! - `<VTKFile version="1.0" byte_order="LittleEndian" header_type="UInt64">`.
-//! - Every `DataArray` is `format="binary"`: inline base64 text of **one** byte stream made
-//!   of a `UInt64` little-endian byte count followed by the raw little-endian values.
-//!   (Header and data are encoded together, as VTK does for uncompressed data; only the
-//!   compressed layout encodes the header separately.)
+//! - Every `DataArray` is `format="binary"`: inline base64 text. With [`Encoding::Raw`] it is
+//!   **one** byte stream made of a `UInt64` little-endian byte count followed by the raw
+//!   little-endian values (header and data encoded together, as VTK does for uncompressed
+//!   data). With [`Encoding::Zlib`] (`compressor="vtkZLibDataCompressor"` on `<VTKFile>`, what
+//!   the program's result files use) the values are cut into blocks of 32768 bytes, each
+//!   zlib-compressed (RFC 1950, `flate2`), and the text is the base64 of the header
+//!   `[n_blocks, block_size, last_block_size, compressed_size_1 … compressed_size_n]` (UInt64
+//!   each) followed, encoded separately, by the base64 of the concatenated compressed blocks —
+//!   the layout of VTK's `vtkXMLWriter` with a `vtkZLibDataCompressor`.
 //! - Floating-point data (points, point/cell arrays) are `Float64`, so values round-trip
 //!   bitwise; cell `connectivity` and `offsets` are `Int64`. `offsets[c]` is the *end*
 //!   index into `connectivity` of cell `c` (no leading 0), as the XML format requires.
@@ -52,6 +57,44 @@ use thiserror::Error;
 // ---------------------------------------------------------------------------------------
 // Data model
 // ---------------------------------------------------------------------------------------
+
+/// How the binary data arrays are stored (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// Uncompressed: a byte count and the raw values.
+    #[default]
+    Raw,
+    /// zlib-compressed blocks (`vtkZLibDataCompressor`), what ParaView writes by default.
+    Zlib,
+    /// As [`Encoding::Zlib`], with the floating-point arrays (points, point and cell data)
+    /// stored as `Float32` (7 significant digits: 0.03 µm at 0.3 m), half the size of f64
+    /// wake data, which compresses poorly; cell connectivity stays `Int64`. The result files use
+    /// it: ParaView needs no more for display, and every number a user computes with is in the
+    /// CSV files at full precision.
+    ZlibF32,
+}
+
+impl Encoding {
+    fn compressed(self) -> bool {
+        self != Encoding::Raw
+    }
+    /// VTK type name and little-endian bytes of floating-point values.
+    fn floats(self, values: &[f64]) -> (&'static str, Vec<u8>) {
+        match self {
+            Encoding::ZlibF32 => (
+                "Float32",
+                values
+                    .iter()
+                    .flat_map(|&v| (v as f32).to_le_bytes())
+                    .collect(),
+            ),
+            _ => ("Float64", f64_bytes(values)),
+        }
+    }
+}
+
+/// Block size of the compressed layout \[bytes\] (VTK's default).
+const ZLIB_BLOCK: usize = 32768;
 
 /// A named point or cell array.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -256,10 +299,15 @@ const XML_DECL: &str = "<?xml version=\"1.0\"?>\n";
 /// [`VtkError::ArrayLength`], [`VtkError::ZeroComponents`], [`VtkError::DuplicateName`] or
 /// [`VtkError::InvalidText`] for a bad point or cell array (naming it).
 pub fn polydata_xml(p: &PolyData) -> Result<String, VtkError> {
+    polydata_xml_encoded(p, Encoding::Raw)
+}
+
+/// [`polydata_xml`] with the data arrays stored as `encoding` says.
+pub fn polydata_xml_encoded(p: &PolyData, encoding: Encoding) -> Result<String, VtkError> {
     validate_polydata(p)?;
     let mut out = String::new();
     out.push_str(XML_DECL);
-    open_vtkfile(&mut out, "PolyData");
+    open_vtkfile(&mut out, "PolyData", encoding);
     out.push_str("  <PolyData>\n");
     out.push_str(&format!(
         "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" \
@@ -268,14 +316,15 @@ pub fn polydata_xml(p: &PolyData) -> Result<String, VtkError> {
         p.lines.len(),
         p.polys.len()
     ));
-    write_attribute_section(&mut out, "PointData", &p.point_data);
-    write_attribute_section(&mut out, "CellData", &p.cell_data);
+    write_attribute_section(&mut out, "PointData", &p.point_data, encoding);
+    write_attribute_section(&mut out, "CellData", &p.cell_data, encoding);
     out.push_str("      <Points>\n");
     let flat: Vec<f64> = p.points.iter().flatten().copied().collect();
-    write_data_array(&mut out, "Float64", "Points", Some(3), &f64_payload(&flat));
+    let (ty, bytes) = encoding.floats(&flat);
+    write_data_array(&mut out, ty, "Points", Some(3), &bytes, encoding);
     out.push_str("      </Points>\n");
-    write_cells(&mut out, "Lines", &p.lines);
-    write_cells(&mut out, "Polys", &p.polys);
+    write_cells(&mut out, "Lines", &p.lines, encoding);
+    write_cells(&mut out, "Polys", &p.polys, encoding);
     out.push_str("    </Piece>\n  </PolyData>\n</VTKFile>\n");
     Ok(out)
 }
@@ -287,6 +336,11 @@ pub fn polydata_xml(p: &PolyData) -> Result<String, VtkError> {
 /// [`VtkError::NonFinite`] for a NaN/infinite origin or spacing; the array errors of
 /// [`polydata_xml`] for a bad point array.
 pub fn imagedata_xml(g: &ImageData) -> Result<String, VtkError> {
+    imagedata_xml_encoded(g, Encoding::Raw)
+}
+
+/// [`imagedata_xml`] with the data arrays stored as `encoding` says.
+pub fn imagedata_xml_encoded(g: &ImageData, encoding: Encoding) -> Result<String, VtkError> {
     validate_imagedata(g)?;
     let extent = format!(
         "0 {} 0 {} 0 {}",
@@ -296,7 +350,7 @@ pub fn imagedata_xml(g: &ImageData) -> Result<String, VtkError> {
     );
     let mut out = String::new();
     out.push_str(XML_DECL);
-    open_vtkfile(&mut out, "ImageData");
+    open_vtkfile(&mut out, "ImageData", encoding);
     out.push_str(&format!(
         "  <ImageData WholeExtent=\"{extent}\" Origin=\"{} {} {}\" Spacing=\"{} {} {}\" \
          Direction=\"1 0 0 0 1 0 0 0 1\">\n",
@@ -308,8 +362,8 @@ pub fn imagedata_xml(g: &ImageData) -> Result<String, VtkError> {
         Exact(g.spacing[2]),
     ));
     out.push_str(&format!("    <Piece Extent=\"{extent}\">\n"));
-    write_attribute_section(&mut out, "PointData", &g.point_data);
-    write_attribute_section(&mut out, "CellData", &[]);
+    write_attribute_section(&mut out, "PointData", &g.point_data, encoding);
+    write_attribute_section(&mut out, "CellData", &[], encoding);
     out.push_str("    </Piece>\n  </ImageData>\n</VTKFile>\n");
     Ok(out)
 }
@@ -325,7 +379,7 @@ pub fn imagedata_xml(g: &ImageData) -> Result<String, VtkError> {
 pub fn pvd_xml(entries: &[PvdEntry]) -> Result<String, VtkError> {
     let mut out = String::new();
     out.push_str(XML_DECL);
-    open_vtkfile(&mut out, "Collection");
+    open_vtkfile(&mut out, "Collection", Encoding::Raw);
     out.push_str("  <Collection>\n");
     for (n, e) in entries.iter().enumerate() {
         if !e.time.is_finite() {
@@ -346,29 +400,34 @@ pub fn pvd_xml(entries: &[PvdEntry]) -> Result<String, VtkError> {
     Ok(out)
 }
 
-fn open_vtkfile(out: &mut String, ty: &str) {
+fn open_vtkfile(out: &mut String, ty: &str, encoding: Encoding) {
+    let compressor = if encoding.compressed() {
+        " compressor=\"vtkZLibDataCompressor\""
+    } else {
+        ""
+    };
     out.push_str(&format!(
-        "<VTKFile type=\"{ty}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+        "<VTKFile type=\"{ty}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\"{compressor}>\n"
     ));
 }
 
 /// `<PointData>`/`<CellData>` at piece level (6 spaces), arrays inside.
-fn write_attribute_section(out: &mut String, section: &str, arrays: &[DataArray]) {
+fn write_attribute_section(
+    out: &mut String,
+    section: &str,
+    arrays: &[DataArray],
+    encoding: Encoding,
+) {
     out.push_str(&format!("      <{section}>\n"));
     for a in arrays {
-        write_data_array(
-            out,
-            "Float64",
-            &a.name,
-            Some(a.components),
-            &f64_payload(&a.values),
-        );
+        let (ty, bytes) = encoding.floats(&a.values);
+        write_data_array(out, ty, &a.name, Some(a.components), &bytes, encoding);
     }
     out.push_str(&format!("      </{section}>\n"));
 }
 
 /// `<Lines>`/`<Polys>` with Int64 `connectivity` and end `offsets`.
-fn write_cells(out: &mut String, section: &str, cells: &[Vec<u32>]) {
+fn write_cells(out: &mut String, section: &str, cells: &[Vec<u32>], encoding: Encoding) {
     let conn: Vec<i64> = cells.iter().flatten().map(|&i| i64::from(i)).collect();
     let mut end = 0i64;
     let offsets: Vec<i64> = cells
@@ -380,18 +439,33 @@ fn write_cells(out: &mut String, section: &str, cells: &[Vec<u32>]) {
         })
         .collect();
     out.push_str(&format!("      <{section}>\n"));
-    write_data_array(out, "Int64", "connectivity", None, &i64_payload(&conn));
-    write_data_array(out, "Int64", "offsets", None, &i64_payload(&offsets));
+    write_data_array(
+        out,
+        "Int64",
+        "connectivity",
+        None,
+        &i64_bytes(&conn),
+        encoding,
+    );
+    write_data_array(
+        out,
+        "Int64",
+        "offsets",
+        None,
+        &i64_bytes(&offsets),
+        encoding,
+    );
     out.push_str(&format!("      </{section}>\n"));
 }
 
-/// One binary `<DataArray>` (8-space indent); `payload` already holds the UInt64 header.
+/// One binary `<DataArray>` (8-space indent) holding the little-endian `bytes` of its values.
 fn write_data_array(
     out: &mut String,
     ty: &str,
     name: &str,
     components: Option<usize>,
-    payload: &[u8],
+    bytes: &[u8],
+    encoding: Encoding,
 ) {
     out.push_str(&format!(
         "        <DataArray type=\"{ty}\" Name=\"{}\"",
@@ -401,28 +475,51 @@ fn write_data_array(
         out.push_str(&format!(" NumberOfComponents=\"{c}\""));
     }
     out.push_str(" format=\"binary\">\n          ");
-    base64_encode_into(out, payload);
+    match encoding {
+        Encoding::Raw => {
+            let mut payload = Vec::with_capacity(8 + bytes.len());
+            payload.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+            payload.extend_from_slice(bytes);
+            base64_encode_into(out, &payload);
+        }
+        Encoding::Zlib | Encoding::ZlibF32 => {
+            let blocks: Vec<Vec<u8>> = bytes.chunks(ZLIB_BLOCK).map(zlib_compress).collect();
+            let last = match bytes.len() % ZLIB_BLOCK {
+                0 if !bytes.is_empty() => ZLIB_BLOCK,
+                r => r,
+            };
+            let mut header = Vec::with_capacity(8 * (3 + blocks.len()));
+            for v in [blocks.len(), ZLIB_BLOCK, last]
+                .into_iter()
+                .chain(blocks.iter().map(Vec::len))
+            {
+                header.extend_from_slice(&(v as u64).to_le_bytes());
+            }
+            base64_encode_into(out, &header);
+            base64_encode_into(out, &blocks.concat());
+        }
+    }
     out.push_str("\n        </DataArray>\n");
 }
 
-/// UInt64 LE byte count followed by the values as LE Float64.
-fn f64_payload(values: &[f64]) -> Vec<u8> {
-    let mut buf = Vec::with_capacity(8 + 8 * values.len());
-    buf.extend_from_slice(&((8 * values.len()) as u64).to_le_bytes());
-    for v in values {
-        buf.extend_from_slice(&v.to_le_bytes());
-    }
-    buf
+/// zlib stream (RFC 1950) of `block`, at flate2's fast level (the result files are mostly
+/// smooth f64 fields; a higher level saves a few per cent at several times the cost).
+fn zlib_compress(block: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+    // Writing into a Vec cannot fail.
+    let _ = e.write_all(block);
+    e.finish().unwrap_or_default()
 }
 
-/// UInt64 LE byte count followed by the values as LE Int64.
-fn i64_payload(values: &[i64]) -> Vec<u8> {
-    let mut buf = Vec::with_capacity(8 + 8 * values.len());
-    buf.extend_from_slice(&((8 * values.len()) as u64).to_le_bytes());
-    for v in values {
-        buf.extend_from_slice(&v.to_le_bytes());
-    }
-    buf
+/// The values as little-endian Float64 bytes.
+fn f64_bytes(values: &[f64]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// The values as little-endian Int64 bytes.
+fn i64_bytes(values: &[i64]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
 /// Formats an `f64` with the shortest decimal that parses back to the same bits,
@@ -894,8 +991,8 @@ fn push_normalised(out: &mut String, s: &str, attr: bool) {
 /// Size of the binary block header declared by `header_type`.
 #[derive(Debug, Clone, Copy)]
 enum Header {
-    U32,
-    U64,
+    U32 { compressed: bool },
+    U64 { compressed: bool },
 }
 
 /// Check `<VTKFile type=ty>` and the encoding attributes; return the header size.
@@ -917,35 +1014,110 @@ fn check_root(root: &Element, ty: &str) -> Result<Header, VtkError> {
     {
         return Err(VtkError::Unsupported(format!("byte_order {order}")));
     }
-    if let Some(c) = root.attr("compressor")
-        && !c.is_empty()
-    {
-        return Err(VtkError::Unsupported(format!("compressor {c}")));
-    }
+    let compressed = match root.attr("compressor") {
+        None | Some("") => false,
+        Some("vtkZLibDataCompressor") => true,
+        Some(c) => return Err(VtkError::Unsupported(format!("compressor {c}"))),
+    };
     match root.attr("header_type") {
-        None | Some("UInt32") => Ok(Header::U32),
-        Some("UInt64") => Ok(Header::U64),
+        None | Some("UInt32") => Ok(Header::U32 { compressed }),
+        Some("UInt64") => Ok(Header::U64 { compressed }),
         Some(h) => Err(VtkError::Unsupported(format!("header_type {h}"))),
     }
+}
+
+/// The uncompressed bytes of a compressed binary array: `bytes` = header ++ blocks.
+fn inflate_blocks(bytes: &[u8], hsize: usize, name: &str) -> Result<Vec<u8>, VtkError> {
+    use std::io::Read;
+    let bad = |what: String| VtkError::Invalid(format!("DataArray \"{name}\": {what}"));
+    let word = |k: usize| -> Result<usize, VtkError> {
+        let b = bytes
+            .get(k * hsize..(k + 1) * hsize)
+            .ok_or_else(|| bad(format!("compressed header ends at word {k}")))?;
+        let mut h = [0u8; 8];
+        h[..hsize].copy_from_slice(b);
+        usize::try_from(u64::from_le_bytes(h)).map_err(|_| bad("header word too large".into()))
+    };
+    let (n, block, last) = (word(0)?, word(1)?, word(2)?);
+    if n > bytes.len() {
+        return Err(bad(format!("{n} blocks in {} bytes", bytes.len())));
+    }
+    let mut offset = (3 + n) * hsize;
+    let mut out = Vec::new();
+    for k in 0..n {
+        let size = word(3 + k)?;
+        let chunk = bytes
+            .get(offset..offset.saturating_add(size))
+            .ok_or_else(|| bad(format!("block {k} runs past the data")))?;
+        offset += size;
+        let want = if k + 1 == n { last } else { block };
+        let mut plain = Vec::with_capacity(want.min(1 << 24));
+        flate2::read::ZlibDecoder::new(chunk)
+            .take(want as u64 + 1)
+            .read_to_end(&mut plain)
+            .map_err(|e| bad(format!("block {k}: {e}")))?;
+        if plain.len() != want {
+            return Err(bad(format!(
+                "block {k} inflates to {} bytes, header says {want}",
+                plain.len()
+            )));
+        }
+        out.extend_from_slice(&plain);
+    }
+    if offset != bytes.len() {
+        return Err(bad(format!(
+            "{} bytes after the last block",
+            bytes.len() - offset
+        )));
+    }
+    Ok(out)
 }
 
 /// An 8-byte element type a `DataArray` can be read as.
 trait Elem: Copy + std::str::FromStr {
     const VTK_TYPE: &'static str;
+    /// A 4-byte VTK type also read as this type (Float32 as f64).
+    const NARROW_TYPE: Option<&'static str>;
     fn from_le(b: [u8; 8]) -> Self;
+    fn from_narrow_le(b: [u8; 4]) -> Self;
 }
 
 impl Elem for f64 {
     const VTK_TYPE: &'static str = "Float64";
+    const NARROW_TYPE: Option<&'static str> = Some("Float32");
     fn from_le(b: [u8; 8]) -> Self {
         f64::from_le_bytes(b)
+    }
+    fn from_narrow_le(b: [u8; 4]) -> Self {
+        f64::from(f32::from_le_bytes(b))
     }
 }
 
 impl Elem for i64 {
     const VTK_TYPE: &'static str = "Int64";
+    const NARROW_TYPE: Option<&'static str> = None;
     fn from_le(b: [u8; 8]) -> Self {
         i64::from_le_bytes(b)
+    }
+    fn from_narrow_le(b: [u8; 4]) -> Self {
+        i64::from(i32::from_le_bytes(b))
+    }
+}
+
+/// Little-endian values of `width` (4 or 8) bytes each.
+fn values_from_bytes<T: Elem>(data: &[u8], width: usize) -> Vec<T> {
+    if width == 4 {
+        data.chunks_exact(4)
+            .map(|c| T::from_narrow_le([c[0], c[1], c[2], c[3]]))
+            .collect()
+    } else {
+        data.chunks_exact(8)
+            .map(|c| {
+                let mut b = [0u8; 8];
+                b.copy_from_slice(c);
+                T::from_le(b)
+            })
+            .collect()
     }
 }
 
@@ -953,20 +1125,34 @@ impl Elem for i64 {
 fn read_values<T: Elem>(el: &Element, header: Header) -> Result<Vec<T>, VtkError> {
     let name = el.attr("Name").unwrap_or("");
     let ty = el.req_attr("type")?;
-    if ty != T::VTK_TYPE {
+    let width = if ty == T::VTK_TYPE {
+        8
+    } else if Some(ty) == T::NARROW_TYPE {
+        4
+    } else {
         return Err(VtkError::Unsupported(format!(
             "DataArray \"{name}\" has type {ty}; only {} is read here",
             T::VTK_TYPE
         )));
-    }
+    };
     match el.attr("format").unwrap_or("ascii") {
         "binary" => {
             let bytes = base64_decode(&el.text)
                 .map_err(|e| VtkError::Invalid(format!("DataArray \"{name}\": bad base64: {e}")))?;
-            let hsize = match header {
-                Header::U32 => 4,
-                Header::U64 => 8,
+            let (hsize, compressed) = match header {
+                Header::U32 { compressed } => (4, compressed),
+                Header::U64 { compressed } => (8, compressed),
             };
+            if compressed {
+                let data = inflate_blocks(&bytes, hsize, name)?;
+                if data.len() % width != 0 {
+                    return Err(VtkError::Invalid(format!(
+                        "DataArray \"{name}\": {} bytes, not a multiple of {width}",
+                        data.len()
+                    )));
+                }
+                return Ok(values_from_bytes(&data, width));
+            }
             if bytes.len() < hsize {
                 return Err(VtkError::Invalid(format!(
                     "DataArray \"{name}\": {} bytes, too short for the {hsize}-byte header",
@@ -977,20 +1163,13 @@ fn read_values<T: Elem>(el: &Element, header: Header) -> Result<Vec<T>, VtkError
             let mut h = [0u8; 8];
             h[..hsize].copy_from_slice(head);
             let nbytes = u64::from_le_bytes(h);
-            if nbytes != data.len() as u64 || nbytes % 8 != 0 {
+            if nbytes != data.len() as u64 || nbytes % width as u64 != 0 {
                 return Err(VtkError::Invalid(format!(
-                    "DataArray \"{name}\": header says {nbytes} bytes, {} follow (need equal, multiple of 8)",
+                    "DataArray \"{name}\": header says {nbytes} bytes, {} follow (need equal, multiple of {width})",
                     data.len()
                 )));
             }
-            Ok(data
-                .chunks_exact(8)
-                .map(|c| {
-                    let mut b = [0u8; 8];
-                    b.copy_from_slice(c);
-                    T::from_le(b)
-                })
-                .collect())
+            Ok(values_from_bytes(data, width))
         }
         "ascii" => el
             .text

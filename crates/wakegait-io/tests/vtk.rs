@@ -925,3 +925,85 @@ fn vtk_python_readers_accept_our_files() {
     );
     assert_eq!(r["vtp_names"][0], p.point_data[0].name.as_str());
 }
+
+// ---------------------------------------------------------------------------------------
+// Compressed layout (vtkZLibDataCompressor)
+// ---------------------------------------------------------------------------------------
+
+/// A polydata large enough for several 32 KiB blocks (and a partial last one).
+fn large_polydata() -> PolyData {
+    let n = 5000;
+    let points: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let t = i as f64 * 0.0123;
+            [t.sin(), t.cos() * 0.3, 1e-3 * t]
+        })
+        .collect();
+    let polys: Vec<Vec<u32>> = (0..n as u32 - 2).map(|i| vec![i, i + 1, i + 2]).collect();
+    let gamma: Vec<f64> = (0..=polys.len()).map(|i| (i as f64 * 0.7).sin()).collect();
+    PolyData {
+        point_data: vec![DataArray::scalars(
+            "s",
+            (0..n).map(|i| i as f64 / 3.0).collect(),
+        )],
+        cell_data: vec![DataArray::scalars("gamma", gamma)],
+        points,
+        lines: vec![vec![0, 1, 2]],
+        polys,
+    }
+}
+
+/// zlib blocks round-trip bitwise (f64) and to f32 rounding (ZlibF32); the header and the
+/// data are separate base64 streams, as VTK writes them; the files are smaller.
+#[test]
+fn compressed_encodings_round_trip() {
+    use wakegait_io::vtk::{Encoding, imagedata_xml_encoded, polydata_xml_encoded};
+    let p = large_polydata();
+    let raw = polydata_xml(&p).unwrap();
+    let zlib = polydata_xml_encoded(&p, Encoding::Zlib).unwrap();
+    assert!(zlib.contains("compressor=\"vtkZLibDataCompressor\""));
+    assert_eq!(read_polydata(&zlib).unwrap(), p);
+    let f32 = polydata_xml_encoded(&p, Encoding::ZlibF32).unwrap();
+    assert!(f32.contains("type=\"Float32\"") && f32.contains("type=\"Int64\""));
+    let back = read_polydata(&f32).unwrap();
+    assert_eq!(
+        (back.polys.clone(), back.lines.clone()),
+        (p.polys.clone(), p.lines.clone())
+    );
+    for (a, b) in back.points.iter().flatten().zip(p.points.iter().flatten()) {
+        assert_eq!(*a, f64::from(*b as f32));
+    }
+    assert!(
+        f32.len() < zlib.len() && zlib.len() < raw.len(),
+        "{} {} {}",
+        f32.len(),
+        zlib.len(),
+        raw.len()
+    );
+    let g = sample_imagedata();
+    assert_eq!(
+        read_imagedata(&imagedata_xml_encoded(&g, Encoding::Zlib).unwrap()).unwrap(),
+        g
+    );
+}
+
+/// A damaged compressed stream is an error naming the array, never a panic.
+#[test]
+fn damaged_compressed_data_is_reported() {
+    use wakegait_io::vtk::{Encoding, polydata_xml_encoded};
+    let xml = polydata_xml_encoded(&large_polydata(), Encoding::Zlib).unwrap();
+    // Flip characters inside the first data array's base64 text.
+    let start = xml.find("format=\"binary\">").unwrap() + 40;
+    for k in 0..40 {
+        let mut bytes = xml.clone().into_bytes();
+        let i = start + 7 * k;
+        bytes[i] = if bytes[i] == b'A' { b'B' } else { b'A' };
+        let bad = String::from_utf8(bytes).unwrap();
+        if let Err(e) = read_polydata(&bad) {
+            assert!(matches!(e, VtkError::Invalid(_)), "{e:?}");
+        }
+    }
+    // Truncated: the header promises more blocks than follow.
+    let cut = xml.replacen("</DataArray>", "AAAA</DataArray>", 1);
+    assert!(read_polydata(&cut).is_err());
+}
