@@ -1,25 +1,71 @@
-//! Time-step convergence of the free wake: runs the paper-case armwing (three-axes gait) with
-//! several wake settings and prints, for rows shed at the same step as in the first (reference)
-//! run, the largest and the median distance over the span at a few ages.
+//! Time-step convergence of the free wake (issue 10, README "Free wake"): the built-in
+//! `three-axes-rectangular` case, fully free (no frozen rows), 2 cycles, defaults otherwise,
+//! run at its wake time step Δt_w and at Δt_w/2. Rows of W (the last cycle) are matched by
+//! shedding step; the table gives the median and the 95th percentile of the distance over all
+//! of W and by age.
 //!
 //! ```sh
-//! cargo run --release -p wakegait-cli --example wake_convergence              # README table
+//! cargo run --release -p wakegait-cli --example wake_convergence                  # defaults
 //! cargo run --release -p wakegait-cli --example wake_convergence -- \
-//!     --steps-per-cycle 200 --cycles 1 '1|core_radius = 0.04' '2|core_radius = 0.04'
+//!     'integrator = "adams-bashforth2"' 'core_growth_delta = 1.0'                   # variants
 //! ```
 //!
-//! Each variant is `k|extra`: `k` = `wake.shed_every_steps`, `extra` = more `[wake]` lines
-//! separated by `;`. Without variants: `1|`, `2|`, `4|` at 200 steps per cycle (the first is
-//! the reference, Δt_w = T/200).
+//! Each argument is one variant: extra `[wake]` lines (separated by `;`) applied to both runs;
+//! `--cycles N`, `--elements N` and `--steps-per-cycle N` change the case. Δt_w/2 is a wake
+//! step of k/2 aero steps if k is even, else the aero step is halved too.
 
 use std::time::Instant;
-use wakegait_core::simulation::{SimulationResult, simulate};
-use wakegait_io::config;
+use wakegait_core::simulation::simulate;
+use wakegait_core::wake::Wake;
+use wakegait_io::config::{self, Case};
+
+fn case(
+    extra: &str,
+    cycles: usize,
+    elements: Option<usize>,
+    spc: Option<usize>,
+) -> Result<Case, Box<dyn std::error::Error>> {
+    let mut text = config::DEFAULT_CASE_TOML.to_string();
+    // The [wake] section's keys are replaced by the variant's where they repeat.
+    let mut lines = String::new();
+    for l in extra.split(';').filter(|l| !l.trim().is_empty()) {
+        lines.push_str(l.trim());
+        lines.push('\n');
+    }
+    text = text.replace(
+        "max_age_cycles = 1.0",
+        "# (fully free: no frozen rows)",
+    );
+    text = text.replace("age_action = \"freeze\"", "");
+    text = text.replace("[output]\n", &format!("{lines}[output]\n"));
+    text = text.replace("cycles = 3", &format!("cycles = {cycles}"));
+    if let Some(e) = elements {
+        text = text.replace("elements = 40", &format!("elements = {e}"));
+    }
+    if let Some(s) = spc {
+        text = text.replace("steps_per_cycle = 100", &format!("steps_per_cycle = {s}"));
+    }
+    text = text.replace("vtk = true", "vtk = false");
+    text = text.replace("figures = true", "figures = false");
+    let cases = config::parse_cases(&text)?;
+    cases
+        .into_iter()
+        .find(|c| c.name == "three-axes-rectangular")
+        .ok_or_else(|| "no three-axes-rectangular case".into())
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i]
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut steps_per_cycle = 200usize;
-    let mut cycles = 1usize;
-    let mut elements = 40usize;
+    let mut cycles = 2usize;
+    let mut elements = None;
+    let mut spc = None;
     let mut variants = vec![];
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -27,73 +73,89 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Ok(args.next().ok_or(format!("{a} needs a value"))?.parse()?)
         };
         match a.as_str() {
-            "--steps-per-cycle" => steps_per_cycle = value()?,
             "--cycles" => cycles = value()?,
-            "--elements" => elements = value()?,
+            "--elements" => elements = Some(value()?),
+            "--steps-per-cycle" => spc = Some(value()?),
             _ => variants.push(a),
         }
     }
     if variants.is_empty() {
-        variants = ["1|", "2|", "4|"].map(String::from).to_vec();
+        variants.push(String::new());
     }
-    let mut runs: Vec<(String, SimulationResult)> = vec![];
-    for v in &variants {
-        let (k, extra) = v.split_once('|').ok_or("a variant is `k|extra`")?;
-        let text = format!(
-            "name = \"convergence\"\n[wing]\nplanform = \"armwing\"\nproximal_chord = 0.17\n\
-             distal_sweep_deg = 20.0\n[gait]\nmorphing = \"three-axes\"\n[solver]\n\
-             elements = {elements}\nsteps_per_cycle = {steps_per_cycle}\ncycles = {cycles}\n\
-             [wake]\nmode = \"free\"\nshed_every_steps = {k}\n{}\n[output]\nvtk = false\n\
-             figures = false\n",
-            extra.replace(';', "\n")
-        );
-        let case = config::parse_cases(&text)?.remove(0);
-        let t = Instant::now();
-        let r = simulate(&case.params, &mut |_| {})?;
-        println!(
-            "{v:>28}: {:.2} s, {} wake points",
-            t.elapsed().as_secs_f64(),
-            r.final_wake.points.len()
-        );
-        runs.push((v.clone(), r));
-    }
-    let reference = &runs[0].1.final_wake;
-    let last = reference.shed_step.last().copied().unwrap_or(0);
-    let ages: Vec<usize> = [4, 10, 20, 40, 60, 100, 140, 180]
-        .iter()
-        .map(|&a| a * steps_per_cycle / 200)
-        .filter(|&a| a > 0 && a <= last)
-        .collect();
     println!(
-        "distance to the reference row shed at the same step, max / median over the span [mm]"
+        "three-axes-rectangular, fully free, {cycles} cycles: W at Δt_w against Δt_w/2, \
+         rows matched by shedding step [mm]"
     );
-    print!("{:>28}", "age [steps]");
-    for a in &ages {
-        print!(" {a:>13}");
-    }
-    println!();
-    for (v, r) in &runs[1..] {
-        let w = &r.final_wake;
-        print!("{v:>28}");
-        for &age in &ages {
-            let step = last - age;
-            let (Some(ri), Some(bi)) = (
-                w.shed_step.iter().position(|&s| s == step),
-                reference.shed_step.iter().position(|&s| s == step),
-            ) else {
-                print!(" {:>13}", "–");
-                continue;
-            };
-            let mut d: Vec<f64> = w
-                .row(ri)
-                .iter()
-                .zip(reference.row(bi))
-                .map(|(p, q)| (p - q).norm() * 1e3)
+    println!(
+        "{:>40} {:>9} {:>9} {:>7} {:>7}  by age (T/4 bins): median/p95",
+        "variant", "median", "p95", "t_a [s]", "t_b [s]"
+    );
+    for v in &variants {
+        let coarse = case(v, cycles, elements, spc)?;
+        let k = coarse.params.wake.shed_interval;
+        let fine = if k % 2 == 0 {
+            let mut c = coarse.clone();
+            c.params.wake.shed_interval = k / 2;
+            c
+        } else {
+            let s = coarse.steps_per_cycle * 2;
+            case(&format!("{v};shed_every_steps = {k}"), cycles, elements, Some(s))?
+        };
+        let t = Instant::now();
+        let a = simulate(&coarse.params, &mut |_| {})?;
+        let ta = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let b = simulate(&fine.params, &mut |_| {})?;
+        let tb = t.elapsed().as_secs_f64();
+        // Step indices of the fine run are doubled when its aero step is halved.
+        let scale = fine.steps_per_cycle / coarse.steps_per_cycle;
+        let mut bw: Wake = b.final_wake.clone();
+        if scale > 1 {
+            bw.shed_step.iter_mut().for_each(|s| {
+                *s = if (*s).is_multiple_of(scale) {
+                    *s / scale
+                } else {
+                    usize::MAX / 2
+                }
+            });
+            // Keep shed_step sorted for the binary search: drop unmatched rows.
+            let keep: Vec<usize> = (0..bw.rows())
+                .filter(|&r| bw.shed_step[r] != usize::MAX / 2)
                 .collect();
-            d.sort_by(f64::total_cmp);
-            print!(" {:>6.2}/{:<6.2}", d[d.len() - 1], d[d.len() / 2]);
+            let mut w = Wake::new(bw.columns);
+            for r in keep {
+                w.shed(bw.shed_step[r], bw.row(r), bw.row_circulation(r));
+            }
+            bw = w;
+        }
+        let aw = &a.final_wake;
+        let last = aw.shed_step.last().copied().unwrap_or(0);
+        let spc_a = coarse.steps_per_cycle;
+        // W: the rows shed during the last cycle (WakeStructure::from_wake's choice).
+        let since = (last + 1).saturating_sub(spc_a);
+        let d = aw.matched_row_distances(&bw, since);
+        let mut all: Vec<f64> = d.iter().map(|x| x.2 * 1e3).collect();
+        all.sort_by(f64::total_cmp);
+        let label = if v.is_empty() { "(defaults)" } else { v.as_str() };
+        print!(
+            "{label:>40} {:>9.3} {:>9.3} {ta:>7.2} {tb:>7.2} ",
+            percentile(&all, 0.5),
+            percentile(&all, 0.95)
+        );
+        for bin in 0..4 {
+            let mut s: Vec<f64> = d
+                .iter()
+                .filter(|x| {
+                    let age = (last - x.0) as f64 / spc_a as f64;
+                    age >= bin as f64 * 0.25 && age < (bin + 1) as f64 * 0.25
+                })
+                .map(|x| x.2 * 1e3)
+                .collect();
+            s.sort_by(f64::total_cmp);
+            print!(" {:.2}/{:.2}", percentile(&s, 0.5), percentile(&s, 0.95));
         }
         println!();
     }
     Ok(())
 }
+

@@ -3,8 +3,10 @@
 //! Physics comes from the core (`field`, `isosurface`, `metrics`); this module only chooses
 //! what to compute for the figures and writes the files.
 //!
-//! Vorticity is the Gaussian-smoothed filament closed form with σ = r_c (the vorticity of the
-//! Lamb–Oseen core the velocity uses), on a grid around the wake of the last cycle and the wing.
+//! Vorticity is the Gaussian-smoothed filament closed form with σ = each segment's own core
+//! radius (the vorticity of the Lamb–Oseen core the velocity uses, grown with the segment's age
+//! when the wake's cores grow; [`Snapshot::lattice`]), on a grid around the wake of the last
+//! cycle and the wing. Section arrows use the same segments and cores.
 
 use std::path::Path;
 
@@ -14,7 +16,7 @@ use wakegait_core::isosurface::{TriMesh, marching_cubes};
 use wakegait_core::kinematics::{V3, WingState};
 use wakegait_core::simulation::{SimulationResult, Snapshot};
 use wakegait_core::treecode::induced_velocity_summed;
-use wakegait_core::wake::{BoundLattice, Wake};
+use wakegait_core::wake::Wake;
 use wakegait_io::atomic::write_atomic;
 use wakegait_io::config::Case;
 use wakegait_io::vtk::{DataArray, ImageData, PolyData, imagedata_xml, polydata_xml};
@@ -110,15 +112,10 @@ fn arr(v: &V3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-/// All segments of wing + wake at a snapshot.
-fn lattice(s: &Snapshot) -> Segments {
-    let mut segs = Segments::default();
-    let bound = BoundLattice {
-        quarter_chord: &s.wing.edge_quarter_chord,
-        gamma: &s.gamma,
-    };
-    s.wake.segments(Some(&bound), &mut segs);
-    segs
+/// All segments of wing + wake at a snapshot, with the cores the velocity used (grown with
+/// age; [`Snapshot::lattice`]).
+fn lattice(s: &Snapshot, case: &Case) -> Segments {
+    s.lattice(&case.params.wake, case.params.solver.time_step).0
 }
 
 /// Bounding box of the wake rows shed in the last `rows` steps and the wing.
@@ -212,7 +209,23 @@ pub struct CasePost {
     pub iso_views: Vec<Vec<u8>>,
     /// Volume enclosed by |ω_x| > 100 1/s at each phase \[m³\].
     pub omega_volume_100: Vec<f64>,
+    /// Per iso-surface (phase × level): the share of its area in components that each hold
+    /// < 2 % of it ([`TriMesh::fragment_share`]) and its component count.
+    pub iso_fragments: Vec<IsoFragments>,
 }
+
+/// Fragmentation of one iso-surface (issue 10: coherent surfaces have `share` ≤ 0.02).
+pub struct IsoFragments {
+    pub step: usize,
+    pub phase: String,
+    /// ω_x level [1/s].
+    pub level: f64,
+    pub share: f64,
+    pub components: usize,
+}
+
+/// Components holding less than this fraction of an iso-surface's area count as fragments.
+pub const FRAGMENT_FRACTION: f64 = 0.02;
 
 /// Fields, iso-surfaces, sections and views of one case.
 pub fn post_process(
@@ -236,6 +249,7 @@ pub fn post_process(
     let mut post = CasePost {
         iso_views: vec![],
         omega_volume_100: vec![],
+        iso_fragments: vec![],
     };
     let mut sections = vec![];
     let mut wing_views = vec![];
@@ -245,7 +259,7 @@ pub fn post_process(
             continue;
         };
         stage(&format!("fields at {}", ph.label));
-        let segs = lattice(s);
+        let segs = lattice(s, case);
         let (lo, hi) = recent_box(s, case.steps_per_cycle);
         let grid = Grid::around(lo, hi, 3.0 * sigma, GridResolution::MaxPoints(GRID_POINTS))
             .map_err(|e| Failure::Run(format!("grid: {e}")))?;
@@ -267,6 +281,13 @@ pub fn post_process(
             if level.abs() == 100.0 {
                 vol100 += mesh.enclosed_volume().abs();
             }
+            post.iso_fragments.push(IsoFragments {
+                step: s.step,
+                phase: ph.label.clone(),
+                level,
+                share: mesh.fragment_share(FRAGMENT_FRACTION),
+                components: mesh.component_areas().len(),
+            });
             if case.output.vtk {
                 let sign = if level > 0.0 { "p" } else { "m" };
                 let path = vtk.join(format!(
@@ -533,5 +554,22 @@ pub fn wake_structure_figure(
                 case.name
             ),
         ),
+    )
+}
+
+/// `summary.json`'s `iso_fragment_share`: one entry per iso-surface.
+pub fn fragments_json(f: &[IsoFragments]) -> serde_json::Value {
+    serde_json::Value::Array(
+        f.iter()
+            .map(|x| {
+                serde_json::json!({
+                    "step": x.step,
+                    "phase": x.phase,
+                    "level_1_s": x.level,
+                    "share": x.share,
+                    "components": x.components,
+                })
+            })
+            .collect(),
     )
 }

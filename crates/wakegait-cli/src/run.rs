@@ -99,6 +99,7 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         summary["peak_negative_circulation"] = json!(strengths.peak_negative);
         if let Some((_, p, _, _)) = comparison.last().filter(|c| c.0 == case.name) {
             summary["omega_x_100_volume_m3"] = json!(p.omega_volume_100);
+            summary["iso_fragment_share"] = crate::post::fragments_json(&p.iso_fragments);
         }
         summaries.push(summary);
     }

@@ -491,6 +491,8 @@ struct GaussSegment {
     len: f64,
     /// Γ/(πσ²) [1/s].
     amp: f64,
+    /// 1/σ [1/m] of this segment.
+    inv_sigma: f64,
 }
 
 impl GaussSegment {
@@ -510,12 +512,14 @@ impl GaussSegment {
             t,
             len,
             amp: gamma / (PI * sigma * sigma),
+            inv_sigma: 1.0 / sigma,
         })
     }
 
     /// |ω| (signed, along t) at p [1/s].
     #[inline]
-    fn eval(&self, p: [f64; 3], inv_sigma: f64) -> f64 {
+    fn eval(&self, p: [f64; 3]) -> f64 {
+        let inv_sigma = self.inv_sigma;
         let d = sub(p, self.a);
         let xi = dot(d, self.t);
         let perp = [
@@ -578,6 +582,8 @@ impl GaussSegment {
     }
 }
 
+/// The segments prepared for the Gaussian kernel; each uses its own core radius
+/// ([`Segments::core_radius`], e.g. grown with age) if set, else `sigma`.
 fn gauss_segments(segments: &Segments, sigma: f64) -> Vec<GaussSegment> {
     let s = segments;
     let n = s.len();
@@ -592,7 +598,7 @@ fn gauss_segments(segments: &Segments, sigma: f64) -> Vec<GaussSegment> {
                 [s.ax[i], s.ay[i], s.az[i]],
                 [s.bx[i], s.by[i], s.bz[i]],
                 s.gamma[i],
-                sigma,
+                s.core_radius_or(i, sigma),
             )
         })
         .collect()
@@ -609,12 +615,13 @@ pub fn segment_vorticity(
     sigma: f64,
 ) -> [f64; 3] {
     match GaussSegment::new(a, b, gamma, sigma) {
-        Some(s) => s.t.map(|t| t * s.eval(p, 1.0 / sigma)),
+        Some(s) => s.t.map(|t| t * s.eval(p)),
         None => [0.0; 3],
     }
 }
 
-/// Unbinned reference: Gaussian-smoothed vorticity of every segment at every point [1/s],
+/// Unbinned reference: Gaussian-smoothed vorticity of every segment at every point [1/s]
+/// (σ = each segment's own core radius if [`Segments::core_radius`] is set, else `sigma`),
 /// parallel over points, each summed in segment order. Cost O(points × segments). Segments with
 /// non-finite data are ignored.
 pub fn vorticity_at(
@@ -625,14 +632,13 @@ pub fn vorticity_at(
     ParamError::check_positive("sigma", sigma)?;
     assert!(points.y.len() == points.len() && points.z.len() == points.len());
     let segs = gauss_segments(segments, sigma);
-    let inv_sigma = 1.0 / sigma;
     Ok((0..points.len())
         .into_par_iter()
         .map(|i| {
             let p = [points.x[i], points.y[i], points.z[i]];
             let mut w = [0.0; 3];
             for s in &segs {
-                let v = s.eval(p, inv_sigma);
+                let v = s.eval(p);
                 w[0] += v * s.t[0];
                 w[1] += v * s.t[1];
                 w[2] += v * s.t[2];
@@ -643,7 +649,8 @@ pub fn vorticity_at(
 }
 
 /// Gaussian-smoothed vorticity on a grid [1/s], binned: a segment contributes only within
-/// `cutoff_sigmas·σ` of itself (see the module docs for the truncation bound). Parallel over grid
+/// `cutoff_sigmas·σ` of itself (σ = its own core radius if [`Segments::core_radius`] is set,
+/// e.g. grown with age, else `sigma`) (see the module docs for the truncation bound). Parallel over grid
 /// planes; each value is summed in segment order, so the result does not depend on the thread
 /// count. `sigma` \[m\] and `cutoff_sigmas` must be finite and > 0
 /// ([`DEFAULT_CUTOFF_SIGMAS`] = 4). Segments with non-finite data are ignored.
@@ -658,7 +665,7 @@ pub fn vorticity_on_grid(
     grid.validate()?;
     let mut out = vec![[0.0; 3]; grid.len()];
     let segs = gauss_segments(segments, sigma);
-    let radius = cutoff_sigmas * sigma;
+    let radius = cutoff_sigmas * segments.max_core_radius(sigma);
     if !radius.is_finite() {
         return Err(ParamError::new(
             "cutoff_sigmas * sigma",
@@ -672,6 +679,7 @@ pub fn vorticity_on_grid(
     // Bin each segment into the planes its capsule crosses (increasing segment index per bin).
     let mut bins: Vec<Vec<usize>> = vec![Vec::new(); nz];
     for (si, s) in segs.iter().enumerate() {
+        let radius = cutoff_sigmas / s.inv_sigma;
         let (zlo, zhi) = (s.a[2].min(s.b[2]) - radius, s.a[2].max(s.b[2]) + radius);
         if let Some((k0, k1)) = index_range(zlo, zhi, z0, hz, nz) {
             for bin in &mut bins[k0..=k1] {
@@ -680,7 +688,6 @@ pub fn vorticity_on_grid(
         }
     }
 
-    let inv_sigma = 1.0 / sigma;
     out.par_chunks_mut(nx * ny)
         .zip(bins.par_iter())
         .enumerate()
@@ -688,6 +695,7 @@ pub fn vorticity_on_grid(
             let z = z0 + k as f64 * hz;
             for &si in bin {
                 let s = &segs[si];
+                let radius = cutoff_sigmas / s.inv_sigma;
                 let (ylo, yhi) = (s.a[1].min(s.b[1]) - radius, s.a[1].max(s.b[1]) + radius);
                 let Some((j0, j1)) = index_range(ylo, yhi, y0, hy, ny) else {
                     continue;
@@ -702,7 +710,7 @@ pub fn vorticity_on_grid(
                     };
                     let row = &mut plane[j * nx..(j + 1) * nx];
                     for (i, w) in row.iter_mut().enumerate().take(i1 + 1).skip(i0) {
-                        let v = s.eval([x0 + i as f64 * hx, y, z], inv_sigma);
+                        let v = s.eval([x0 + i as f64 * hx, y, z]);
                         w[0] += v * s.t[0];
                         w[1] += v * s.t[1];
                         w[2] += v * s.t[2];

@@ -100,6 +100,56 @@ impl TriMesh {
             .sum()
     }
 
+    /// Area \[m²\] of each connected component (triangles sharing a vertex; marching-cubes
+    /// vertices are welded, so this is edge-connectivity too), in order of each component's
+    /// first triangle. Triangles with an out-of-range index are skipped.
+    pub fn component_areas(&self) -> Vec<f64> {
+        let n = self.vertices.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn find(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        let valid = |t: &[u32; 3]| t.iter().all(|&i| (i as usize) < n);
+        for t in self.triangles.iter().filter(|t| valid(t)) {
+            let a = find(&mut parent, t[0] as usize);
+            for &v in &t[1..] {
+                let b = find(&mut parent, v as usize);
+                if a != b {
+                    parent[b] = a;
+                }
+            }
+        }
+        let mut index = vec![usize::MAX; n];
+        let mut areas = vec![];
+        for t in self.triangles.iter().filter(|t| valid(t)) {
+            let root = find(&mut parent, t[0] as usize);
+            if index[root] == usize::MAX {
+                index[root] = areas.len();
+                areas.push(0.0);
+            }
+            if let Some([a, b, c]) = self.corners(t) {
+                areas[index[root]] += 0.5 * norm(cross(sub(b, a), sub(c, a)));
+            }
+        }
+        areas
+    }
+
+    /// Fragment share: the fraction of the total area held by components that each hold less
+    /// than `fraction` of it (issue 10 uses 0.02: a coherent surface has a share ≤ 0.02).
+    /// 0 for an empty mesh.
+    pub fn fragment_share(&self, fraction: f64) -> f64 {
+        let areas = self.component_areas();
+        let total: f64 = areas.iter().sum();
+        if !(total > 0.0) {
+            return 0.0;
+        }
+        areas.iter().filter(|&&a| a < fraction * total).sum::<f64>() / total
+    }
+
     /// Volume enclosed by the surface \[m³\] by the divergence theorem, Σ a·(b×c)/6 over the
     /// triangles, positions taken relative to the vertex centroid. Positive when the normals
     /// point outward. Only meaningful for a closed surface (otherwise it depends on the

@@ -25,6 +25,7 @@ use crate::biot_savart::Segments;
 use crate::geometry::{BladeElements, Wing, WingParams};
 use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, V3, WingState};
 use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
+use crate::wake_step::{WakeStepper, uses_stages};
 
 /// Time discretization.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -158,6 +159,7 @@ pub fn simulate(
     let mut records = Vec::with_capacity(steps + 1);
     let mut snapshots = Vec::new();
     let mut wake = Wake::new(n + 1);
+    wake.ring_circulation = case.wake.ring_circulation;
     let mirror = case.uses_mirror_symmetry();
     let mut segments = Segments::default();
 
@@ -196,12 +198,21 @@ pub fn simulate(
     let mut in_two_thirds = AeroInput::default();
     let mut rk = Rk4Scratch::new(xi.len());
     let k = case.wake.shed_interval.max(1);
-    let mut wake_velocity: Option<(Vec<V3>, usize)> = None;
+    let mut wake_velocity: Option<(Option<Vec<V3>>, usize)> = None;
+    let stepper = WakeStepper {
+        kin: &kin,
+        params: &case.wake,
+        mirror,
+        time_step: dt,
+        speed: case.body.speed,
+    };
     for step in 1..=steps {
         let t0 = (step - 1) as f64 * dt;
         // 1. Wake velocity from the lattice at t0 (before the wing moves), at the start of each
         //    wake step (k = shed_interval aero steps; t0 is then the time of the newest row).
         //    Rows older than a freeze age neither move nor need a velocity (they still induce).
+        //    With a Runge–Kutta wake integrator only the stage-1 velocity is taken here (from a
+        //    snapshot at t0, if any); the stages are evaluated in step 4 ([`crate::wake_step`]).
         if (step - 1).is_multiple_of(k) && case.wake.mode == WakeMode::Free && wake.rows() > 0 {
             let frozen_before = match case.wake.age_limit {
                 Some(AgeLimit::Freeze { max_age_steps }) => {
@@ -212,19 +223,28 @@ pub fn simulate(
             let first_free_row = wake.first_row_shed_at_or_after(frozen_before);
             // A snapshot taken at the end of the previous step holds the same lattice's
             // velocities at every point: reuse them.
-            let u = match snapshots.last() {
-                Some(s) if s.step == step - 1 && first_free_row == 0 => s.wake_velocity.clone(),
-                _ => {
+            let reused = match snapshots.last() {
+                Some(s) if s.step == step - 1 && first_free_row == 0 => {
+                    Some(s.wake_velocity.clone())
+                }
+                _ => None,
+            };
+            let u = match reused {
+                Some(u) => Some(u),
+                None if !uses_stages(case.wake.integrator) => {
                     ll.outputs(&xi, &in0, &mut scratch);
                     let bound = BoundLattice {
                         quarter_chord: &ws0.edge_quarter_chord,
                         gamma: &scratch.gamma,
                     };
                     lattice_segments(&wake, &bound, &case.wake, step - 1, dt, &mut segments);
-                    wake.induced_velocity(&segments, &case.wake, first_free_row, mirror)
+                    Some(wake.induced_velocity(&segments, &case.wake, first_free_row, mirror))
                 }
+                None => None,
             };
-            check_wake_velocity(&u, &in0, case.body.speed, n + 1, step, t0)?;
+            if let Some(u) = &u {
+                check_wake_velocity(u, &in0, case.body.speed, n + 1, step, t0)?;
+            }
             wake_velocity = Some((u, first_free_row));
         }
 
@@ -262,8 +282,21 @@ pub fn simulate(
 
         // 4. Wake motion (one wake step Δt_w = k Δt) and shedding, every k-th step.
         if case.wake.mode != WakeMode::Off && step.is_multiple_of(k) {
-            if let Some((u, first_free_row)) = wake_velocity.take() {
-                wake.advance(&u, k as f64 * dt, first_free_row);
+            match wake_velocity.take() {
+                Some((u, first_free_row)) if uses_stages(case.wake.integrator) => {
+                    stepper.step(
+                        &mut wake,
+                        &in1,
+                        &records,
+                        step,
+                        k,
+                        first_free_row,
+                        u,
+                        &mut segments,
+                    )?;
+                }
+                Some((Some(u), first_free_row)) => wake.advance(&u, k as f64 * dt, first_free_row),
+                _ => {}
             }
             wake.shed(step, &ws1.edge_trailing, &scratch.gamma);
             if let Some(AgeLimit::Drop { max_age_steps }) = case.wake.age_limit {
@@ -487,7 +520,7 @@ fn check_state(xi: &[f64], n: usize, step: usize, time: f64) -> Result<(), Numer
 /// Wake points may not move faster than 100 times the fastest wing section (or the flight
 /// speed): a regularized wake induces at most ~Γ/r_c, far below that, so a faster point means
 /// the wake has blown up (e.g. a core radius far too small for the time step).
-fn check_wake_velocity(
+pub(crate) fn check_wake_velocity(
     u: &[V3],
     input: &AeroInput,
     speed: f64,

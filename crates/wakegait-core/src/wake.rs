@@ -108,27 +108,97 @@ pub enum Precision {
 pub const F32_AUTO_THRESHOLD_FACTOR: f64 = 100.0;
 
 /// Viscous core growth (DESIGN.md §6; Bhagwat & Leishman 2002, *J. Am. Helicopter Soc.* 47,
-/// 157): a segment of age τ has the core radius r_c² = r_c0² + 4 α δ ν τ, α = 1.25643
-/// ([`crate::biot_savart::LAMB_OSEEN_ALPHA`]), r_c0 the radius of the [`CoreModel`].
+/// 157): a segment of age τ has the core radius σ² = σ0² + 4 δ ν τ, σ0 the radius of the
+/// [`CoreModel`].
+///
+/// The law is written for the radius the kernel uses: the Lamb–Oseen factor of
+/// [`crate::biot_savart`] is 1 − exp(−ρ²/σ²), the velocity of a diffusing line vortex
+/// (ω ∝ exp(−ρ²/(4ν t))), so σ² grows by exactly 4 δ ν per second. OpenFAST's OLAF writes the
+/// same law for the peak-velocity radius r_c = 1.12 σ, r_c² = r_c0² + 4·1.25643·δν τ with the
+/// factor 1 − exp(−1.25643 ρ²/r_c²); applying that form to σ grows the core 1.26× too fast.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoreGrowth {
-    /// Eddy-viscosity coefficient δ (dimensionless, ≥ 1; 1 = laminar diffusion).
+    /// Eddy-viscosity coefficient δ (dimensionless, ≥ 1; 1 = laminar diffusion). Default
+    /// [`DEFAULT_CORE_GROWTH_DELTA`] = 100, OpenFAST OLAF's default (its guidance 1–1000).
     pub eddy_viscosity_factor: f64,
-    /// Kinematic viscosity ν [m²/s] (air at 20 °C: 1.5e-5).
+    /// Kinematic viscosity ν [m²/s] (default 1.5e-5, air at 20 °C).
     pub kinematic_viscosity: f64,
 }
 
-impl CoreGrowth {
-    /// Core radius \[m\] at age `age` \[s\] of a core that started at `r0` \[m\].
-    pub fn radius(&self, r0: f64, age: f64) -> f64 {
-        (r0 * r0
-            + 4.0
-                * crate::biot_savart::LAMB_OSEEN_ALPHA
-                * self.eddy_viscosity_factor
-                * self.kinematic_viscosity
-                * age.max(0.0))
-        .sqrt()
+/// Default eddy-viscosity factor δ of [`CoreGrowth`]: OpenFAST OLAF's default (`VortexCoreGrowthFactor`
+/// δ = 100; Shaler et al. 2020, NREL/TP-5000-75959). README ("Free wake") measures its effect.
+pub const DEFAULT_CORE_GROWTH_DELTA: f64 = 100.0;
+
+/// Kinematic viscosity of air at 20 °C [m²/s].
+pub const AIR_KINEMATIC_VISCOSITY: f64 = 1.5e-5;
+
+impl Default for CoreGrowth {
+    fn default() -> Self {
+        Self {
+            eddy_viscosity_factor: DEFAULT_CORE_GROWTH_DELTA,
+            kinematic_viscosity: AIR_KINEMATIC_VISCOSITY,
+        }
     }
+}
+
+impl CoreGrowth {
+    /// Core radius σ \[m\] at age `age` \[s\] of a core that started at `r0` \[m\]:
+    /// σ² = σ0² + 4δν·age.
+    pub fn radius(&self, r0: f64, age: f64) -> f64 {
+        (r0 * r0 + 4.0 * self.eddy_viscosity_factor * self.kinematic_viscosity * age.max(0.0))
+            .sqrt()
+    }
+}
+
+/// Time integrator of the free wake's points (see the module docs for order and stability).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WakeIntegrator {
+    /// Adams–Bashforth 2 (one velocity evaluation per wake step; first step Euler). Second
+    /// order, but it amplifies a rotation at every step size (×2.0 per step at ΩΔt = 1.35,
+    /// ×1.13 at 0.68; DESIGN.md §6).
+    AdamsBashforth2,
+    /// Kutta's third-order Runge–Kutta (3 evaluations per step), stable for a rotation rate Ω
+    /// while ΩΔt ≤ √3.
+    RungeKutta3,
+    /// Classical fourth-order Runge–Kutta (4 evaluations per step), stable while ΩΔt ≤ 2√2
+    /// (default).
+    #[default]
+    RungeKutta4,
+}
+
+impl WakeIntegrator {
+    /// Butcher tableau (c, a, b) of the Runge–Kutta methods; None for Adams–Bashforth.
+    pub fn tableau(self) -> Option<(&'static [f64], &'static [&'static [f64]], &'static [f64])> {
+        match self {
+            Self::AdamsBashforth2 => None,
+            Self::RungeKutta3 => Some((
+                &[0.0, 0.5, 1.0],
+                &[&[], &[0.5], &[-1.0, 2.0]],
+                &[1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
+            )),
+            Self::RungeKutta4 => Some((
+                &[0.0, 0.5, 0.5, 1.0],
+                &[&[], &[0.5], &[0.0, 0.5], &[0.0, 0.0, 1.0]],
+                &[1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
+            )),
+        }
+    }
+}
+
+/// Default number of wake rows per gait cycle, i.e. the default wake time step
+/// Δt_w ≈ T/50 (see [`default_shed_interval`] and README, "Free wake").
+pub const DEFAULT_WAKE_ROWS_PER_CYCLE: usize = 50;
+
+/// Default wake time step in aero steps for `steps_per_cycle` steps per cycle: the largest
+/// divisor k of `steps_per_cycle` with at least [`DEFAULT_WAKE_ROWS_PER_CYCLE`] rows per cycle
+/// (k = 2 at 100 steps per cycle; 1 when there are fewer steps than that).
+pub fn default_shed_interval(steps_per_cycle: usize) -> usize {
+    (1..=steps_per_cycle.max(1))
+        .rev()
+        .find(|&k| {
+            steps_per_cycle.is_multiple_of(k) && steps_per_cycle / k >= DEFAULT_WAKE_ROWS_PER_CYCLE
+        })
+        .unwrap_or(1)
 }
 
 /// Wake parameters.
@@ -147,8 +217,13 @@ pub struct WakeParams {
     pub shed_interval: usize,
     /// Arithmetic of direct sums of the free wake (default f64).
     pub precision: Precision,
-    /// Core radius growing with the age of each segment (default: none, constant core).
+    /// Core radius growing with the age of each segment (default: [`CoreGrowth::default`],
+    /// δ = 100; None = constant core).
     pub core_growth: Option<CoreGrowth>,
+    /// Time integrator of a free wake (default [`WakeIntegrator::RungeKutta4`]).
+    pub integrator: WakeIntegrator,
+    /// Circulation of the wake rings (default [`RingCirculation::MidInterval`]).
+    pub ring_circulation: RingCirculation,
 }
 
 impl Default for WakeParams {
@@ -161,7 +236,9 @@ impl Default for WakeParams {
             symmetry: Symmetry::Auto,
             shed_interval: 1,
             precision: Precision::F64,
-            core_growth: None,
+            core_growth: Some(CoreGrowth::default()),
+            integrator: WakeIntegrator::default(),
+            ring_circulation: RingCirculation::default(),
         }
     }
 }
@@ -179,6 +256,24 @@ pub struct Wake {
     pub shed_step: Vec<usize>,
     /// Previous induced velocity of each point (for Adams–Bashforth) [m/s]; None if new.
     pub previous_velocity: Vec<Option<V3>>,
+    /// Circulation of the ring between two rows (see [`RingCirculation`]).
+    pub ring_circulation: RingCirculation,
+}
+
+/// Circulation of the wake ring between the rows shed at t_(k−1) and t_k.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RingCirculation {
+    /// Γ(t_k), the circulation when its newer row was shed (the classical lattice): the shed
+    /// vortex Γ(t_(k+1)) − Γ(t_k) then sits on row k, half a row behind the middle of the
+    /// interval it was shed in, an O(Δt_w) error of the wake's induced velocity.
+    AtShedding,
+    /// ½(Γ(t_(k−1)) + Γ(t_k)), the circulation at the middle of the interval (default): the
+    /// shed vortex on row k is the vorticity shed over t_(k−½) … t_(k+½), centred on the row,
+    /// so the lattice is a second-order (midpoint) discretization of the shed sheet. The
+    /// newest spanwise edge carries Γ(t) − ½(Γ(t_(R−1)) + Γ(t_R)). Kelvin's theorem holds as
+    /// before (edges are differences of ring circulations).
+    #[default]
+    MidInterval,
 }
 
 /// The wing's part of the lattice at one instant. Its trailing edge is the newest wake row
@@ -256,10 +351,35 @@ impl Wake {
         self.lattice_segments(bound, Some(ages), out);
     }
 
+    /// As [`Wake::segments_with_core_growth`] at any time `time` \[s\] (e.g. a Runge–Kutta
+    /// stage between two sheds): a row shed at step s has the age `time − s·time_step`.
+    pub fn segments_at_time(
+        &self,
+        bound: Option<&BoundLattice>,
+        growth: &CoreGrowth,
+        r0: f64,
+        time: f64,
+        time_step: f64,
+        out: &mut Segments,
+    ) {
+        self.lattice_segments_aged(bound, Some((growth, r0, time, time_step)), out);
+    }
+
     fn lattice_segments(
         &self,
         bound: Option<&BoundLattice>,
         growth: Option<(&CoreGrowth, f64, usize, f64)>,
+        out: &mut Segments,
+    ) {
+        let aged = growth.map(|(g, r0, step, dt)| (g, r0, step as f64 * dt, dt));
+        self.lattice_segments_aged(bound, aged, out);
+    }
+
+    /// The merged segments; with `growth = (law, r0, time, Δt)` each gets its core radius.
+    fn lattice_segments_aged(
+        &self,
+        bound: Option<&BoundLattice>,
+        growth: Option<(&CoreGrowth, f64, f64, f64)>,
         out: &mut Segments,
     ) {
         out.clear();
@@ -279,7 +399,12 @@ impl Wake {
             if k == 0 || k >= total_rows || i >= n {
                 0.0
             } else if k < rows {
-                self.row_gamma[k * n + i]
+                match self.ring_circulation {
+                    RingCirculation::AtShedding => self.row_gamma[k * n + i],
+                    RingCirculation::MidInterval => {
+                        0.5 * (self.row_gamma[k * n + i] + self.row_gamma[(k - 1) * n + i])
+                    }
+                }
             } else {
                 bound.map(|b| b.gamma[i]).unwrap_or(0.0)
             }
@@ -287,8 +412,8 @@ impl Wake {
         // Age [s] of row k of the combined lattice (the quarter chord is new).
         let age = |k: usize| -> f64 {
             match growth {
-                Some((_, _, step, dt)) if k < rows => {
-                    step.saturating_sub(self.shed_step[k]) as f64 * dt
+                Some((_, _, time, dt)) if k < rows => {
+                    (time - self.shed_step[k] as f64 * dt).max(0.0)
                 }
                 _ => 0.0,
             }
@@ -324,6 +449,27 @@ impl Wake {
                 }
             }
         }
+    }
+
+    /// Distances \[m\] between the points of rows shed at the same step in `self` and
+    /// `other` (same number of columns), for rows shed at or after `since_step`:
+    /// (shed step, column, distance), oldest first. Rows without a partner are skipped (e.g. a
+    /// wake shed every 2 steps against one shed every step: every second row of the finer).
+    pub fn matched_row_distances(&self, other: &Wake, since_step: usize) -> Vec<(usize, usize, f64)> {
+        let mut out = vec![];
+        if self.columns != other.columns {
+            return out;
+        }
+        for r in self.first_row_shed_at_or_after(since_step)..self.rows() {
+            let step = self.shed_step[r];
+            let Ok(q) = other.shed_step.binary_search(&step) else {
+                continue;
+            };
+            for (j, (a, b)) in self.row(r).iter().zip(other.row(q)).enumerate() {
+                out.push((step, j, (a - b).norm()));
+            }
+        }
+        out
     }
 
     /// Index of the first row shed at or after `step` (rows are oldest first).
@@ -378,6 +524,63 @@ impl Wake {
             }
         }
         u
+    }
+
+    /// Moves the points of rows `first_row..` by one explicit Runge–Kutta step of length `dt`
+    /// \[s\] with the tableau of `method` (see [`WakeIntegrator::tableau`]); older rows stay.
+    ///
+    /// `velocity(wake, c)` returns the induced velocity at the moving points (row-major, rows
+    /// `first_row..`) of `wake` as it stands at the stage time t0 + c·dt: the moving points are
+    /// at their stage positions, and the caller supplies the wing's lattice at that time. `k1`,
+    /// if given, is the stage-1 velocity (at t0, the current positions), e.g. reused from a
+    /// snapshot. `previous_velocity` is set to the stage-1 velocity.
+    pub fn step_runge_kutta<E>(
+        &mut self,
+        method: WakeIntegrator,
+        dt: f64,
+        first_row: usize,
+        k1: Option<Vec<V3>>,
+        mut velocity: impl FnMut(&Wake, f64) -> Result<Vec<V3>, E>,
+    ) -> Result<(), E> {
+        let Some((c, a, b)) = method.tableau() else {
+            let u = match k1 {
+                Some(u) => u,
+                None => velocity(self, 0.0)?,
+            };
+            self.advance(&u, dt, first_row);
+            return Ok(());
+        };
+        let start = first_row.min(self.rows()) * self.columns;
+        let x0: Vec<V3> = self.points[start..].to_vec();
+        let mut stages: Vec<Vec<V3>> = Vec::with_capacity(c.len());
+        for (i, &ci) in c.iter().enumerate() {
+            let k = match (i, &k1) {
+                (0, Some(u)) => u.clone(),
+                _ => {
+                    for (m, x) in x0.iter().enumerate() {
+                        let mut p = *x;
+                        for (j, &aij) in a[i].iter().enumerate() {
+                            if aij != 0.0 {
+                                p += stages[j][m] * (aij * dt);
+                            }
+                        }
+                        self.points[start + m] = p;
+                    }
+                    velocity(self, ci)?
+                }
+            };
+            debug_assert_eq!(k.len(), x0.len());
+            stages.push(k);
+        }
+        for (m, x) in x0.iter().enumerate() {
+            let mut p = *x;
+            for (j, &bj) in b.iter().enumerate() {
+                p += stages[j][m] * (bj * dt);
+            }
+            self.points[start + m] = p;
+            self.previous_velocity[start + m] = Some(stages[0][m]);
+        }
+        Ok(())
     }
 
     /// Moves the points of rows `first_row..` by one Adams–Bashforth step with velocities `u`

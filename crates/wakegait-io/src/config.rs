@@ -19,7 +19,10 @@ use wakegait_core::kinematics::{
 use wakegait_core::linkage::LinkageParams;
 use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
-use wakegait_core::wake::{AgeLimit, CoreGrowth, Precision, Symmetry, WakeMode, WakeParams};
+use wakegait_core::wake::{
+    AgeLimit, CoreGrowth, Precision, RingCirculation, Symmetry, WakeIntegrator, WakeMode, WakeParams,
+    default_shed_interval,
+};
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.
 pub const DEFAULT_CASE_TOML: &str = include_str!("default_case.toml");
@@ -192,10 +195,31 @@ pub struct RawWake {
     pub shed_every_steps: Option<i64>,
     /// Arithmetic of the free wake's direct sums: "f64" (default) or "f32".
     pub precision: Option<RawPrecision>,
-    /// Eddy-viscosity coefficient δ of the core growth r_c² = r_c0² + 4αδν·age (none = no growth).
+    /// Eddy-viscosity coefficient δ of the core growth σ² = σ0² + 4δν·age (default 100; 0 = no
+    /// growth).
     pub core_growth_delta: Option<f64>,
     /// Kinematic viscosity ν of the core growth [m²/s] (default 1.5e-5, air).
     pub kinematic_viscosity: Option<f64>,
+    /// Time integrator of a free wake: "runge-kutta4" (default), "runge-kutta3" or
+    /// "adams-bashforth2".
+    pub integrator: Option<RawIntegrator>,
+    /// Circulation of a wake ring: "mid-interval" (default) or "at-shedding".
+    pub ring_circulation: Option<RawRingCirculation>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawRingCirculation {
+    MidInterval,
+    AtShedding,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawIntegrator {
+    AdamsBashforth2,
+    RungeKutta3,
+    RungeKutta4,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -794,8 +818,70 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         ..AeroParams::default()
     };
 
-    let wk = raw.wake.clone().unwrap_or_default();
-    let mode = match wk.mode.unwrap_or(RawWakeMode::Free) {
+    let wake = validate_wake(ctx, &raw.wake.clone().unwrap_or_default(), span, steps_per_cycle)?;
+    let mode = wake.mode;
+
+    let out = raw.output.clone().unwrap_or_default();
+    let vtk_every = check_int(
+        ctx,
+        "output.vtk_every",
+        out.vtk_every
+            .unwrap_or((steps_per_cycle / 10).max(1) as i64),
+        1,
+        1_000_000,
+    )?;
+    let output = OutputOptions {
+        figures: out.figures.unwrap_or(true),
+        vtk: out.vtk.unwrap_or(true),
+        vtk_every,
+    };
+    let snapshot_steps = if output.vtk && mode != WakeMode::Off {
+        (0..=steps).step_by(vtk_every).collect()
+    } else {
+        vec![]
+    };
+
+    let params = CaseParams {
+        wing,
+        gait,
+        body: BodyParams {
+            speed,
+            pitch,
+            heave_amplitude: heave,
+        },
+        aero,
+        solver: SolverParams {
+            elements,
+            time_step,
+            steps,
+        },
+        wake,
+        snapshot_steps,
+    };
+    Ok(Case {
+        name,
+        params,
+        steps_per_cycle,
+        output,
+        design: raw.design.clone(),
+        morphing_name,
+    })
+}
+
+/// The `[wake]` section: every default comes from [`WakeParams::default`] (and
+/// [`default_shed_interval`] for the wake time step), so the core states each default once.
+fn validate_wake(
+    ctx: &str,
+    wk: &RawWake,
+    span: f64,
+    steps_per_cycle: usize,
+) -> Result<WakeParams, ConfigError> {
+    let d = WakeParams::default();
+    let mode = match wk.mode.unwrap_or(match d.mode {
+        WakeMode::Free => RawWakeMode::Free,
+        WakeMode::Prescribed => RawWakeMode::Prescribed,
+        WakeMode::Off => RawWakeMode::Off,
+    }) {
         RawWakeMode::Free => WakeMode::Free,
         RawWakeMode::Prescribed => WakeMode::Prescribed,
         RawWakeMode::Off => WakeMode::Off,
@@ -803,7 +889,7 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
     let radius = check_range(
         ctx,
         "wake.core_radius",
-        wk.core_radius.unwrap_or(0.01),
+        wk.core_radius.unwrap_or(d.core.radius().unwrap_or(0.01)),
         0.0,
         span,
         true,
@@ -854,7 +940,8 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
     let shed_interval = check_int(
         ctx,
         "wake.shed_every_steps",
-        wk.shed_every_steps.unwrap_or(1),
+        wk.shed_every_steps
+            .unwrap_or(default_shed_interval(steps_per_cycle) as i64),
         1,
         steps_per_cycle.max(1) as i64,
     )?;
@@ -866,49 +953,44 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
             format!("a divisor of the {steps_per_cycle} steps per cycle"),
         ));
     }
-    let core_growth = match (wk.core_growth_delta, wk.kinematic_viscosity) {
-        (None, None) => None,
-        (None, Some(_)) => {
-            return Err(ConfigError::invalid(
-                ctx,
-                "wake.core_growth_delta",
-                "(missing)",
-                "set together with wake.kinematic_viscosity",
-            ));
-        }
-        (Some(delta), nu) => {
-            if wk.core_model == Some(RawCoreModel::None) {
+    // δ: absent = the default growth (none for a core without radius); 0 = no growth.
+    let default_growth = d.core_growth.unwrap_or_default();
+    let delta = match wk.core_growth_delta {
+        None if core.radius().is_none() || d.core_growth.is_none() => None,
+        None => Some(default_growth.eddy_viscosity_factor),
+        Some(v) if v == 0.0 => None,
+        Some(v) => {
+            if core.radius().is_none() {
                 return Err(ConfigError::invalid(
                     ctx,
                     "wake.core_growth_delta",
-                    delta,
-                    "a core model with a radius (core_model = \"none\" has no core to grow)",
+                    v,
+                    "0 (no growth) with core_model = \"none\" (no core to grow)",
                 ));
             }
-            Some(CoreGrowth {
-                eddy_viscosity_factor: check_range(
-                    ctx,
-                    "wake.core_growth_delta",
-                    delta,
-                    1.0,
-                    1e4,
-                    false,
-                )?,
-                kinematic_viscosity: check_range(
-                    ctx,
-                    "wake.kinematic_viscosity",
-                    nu.unwrap_or(1.5e-5),
-                    0.0,
-                    1e-2,
-                    true,
-                )?,
-            })
+            Some(check_range(ctx, "wake.core_growth_delta", v, 1.0, 1e4, false)?)
         }
     };
-    let wake = WakeParams {
+    let kinematic_viscosity = check_range(
+        ctx,
+        "wake.kinematic_viscosity",
+        wk.kinematic_viscosity
+            .unwrap_or(default_growth.kinematic_viscosity),
+        0.0,
+        1e-2,
+        true,
+    )?;
+    let core_growth = delta.map(|eddy_viscosity_factor| CoreGrowth {
+        eddy_viscosity_factor,
+        kinematic_viscosity,
+    });
+    Ok(WakeParams {
         core_growth,
         shed_interval,
-        precision: match wk.precision.unwrap_or(RawPrecision::F64) {
+        precision: match wk.precision.unwrap_or(match d.precision {
+            Precision::F64 => RawPrecision::F64,
+            Precision::F32 => RawPrecision::F32,
+        }) {
             RawPrecision::F64 => Precision::F64,
             RawPrecision::F32 => Precision::F32,
         },
@@ -920,51 +1002,17 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
             RawSymmetry::Auto => Symmetry::Auto,
             RawSymmetry::Off => Symmetry::Off,
         },
-    };
-
-    let out = raw.output.clone().unwrap_or_default();
-    let vtk_every = check_int(
-        ctx,
-        "output.vtk_every",
-        out.vtk_every
-            .unwrap_or((steps_per_cycle / 10).max(1) as i64),
-        1,
-        1_000_000,
-    )?;
-    let output = OutputOptions {
-        figures: out.figures.unwrap_or(true),
-        vtk: out.vtk.unwrap_or(true),
-        vtk_every,
-    };
-    let snapshot_steps = if output.vtk && mode != WakeMode::Off {
-        (0..=steps).step_by(vtk_every).collect()
-    } else {
-        vec![]
-    };
-
-    let params = CaseParams {
-        wing,
-        gait,
-        body: BodyParams {
-            speed,
-            pitch,
-            heave_amplitude: heave,
+        integrator: match wk.integrator {
+            None => d.integrator,
+            Some(RawIntegrator::AdamsBashforth2) => WakeIntegrator::AdamsBashforth2,
+            Some(RawIntegrator::RungeKutta3) => WakeIntegrator::RungeKutta3,
+            Some(RawIntegrator::RungeKutta4) => WakeIntegrator::RungeKutta4,
         },
-        aero,
-        solver: SolverParams {
-            elements,
-            time_step,
-            steps,
+        ring_circulation: match wk.ring_circulation {
+            None => d.ring_circulation,
+            Some(RawRingCirculation::MidInterval) => RingCirculation::MidInterval,
+            Some(RawRingCirculation::AtShedding) => RingCirculation::AtShedding,
         },
-        wake,
-        snapshot_steps,
-    };
-    Ok(Case {
-        name,
-        params,
-        steps_per_cycle,
-        output,
-        design: raw.design.clone(),
-        morphing_name,
     })
+
 }
