@@ -309,6 +309,18 @@ impl Wake {
         &self.row_gamma[r * n..(r + 1) * n]
     }
 
+    /// Circulation [m²/s] of ring i of strip k (between rows k − 1 and k, 1 ≤ k < rows), by
+    /// [`Wake::ring_circulation`].
+    pub fn ring_gamma(&self, k: usize, i: usize) -> f64 {
+        let n = self.columns - 1;
+        match self.ring_circulation {
+            RingCirculation::AtShedding => self.row_gamma[k * n + i],
+            RingCirculation::MidInterval => {
+                0.5 * (self.row_gamma[k * n + i] + self.row_gamma[(k - 1) * n + i])
+            }
+        }
+    }
+
     /// Appends a row shed at `step` from the trailing edge with circulations `gamma`.
     pub fn shed(&mut self, step: usize, trailing_edge: &[V3], gamma: &[f64]) {
         debug_assert_eq!(trailing_edge.len(), self.columns);
@@ -399,12 +411,7 @@ impl Wake {
             if k == 0 || k >= total_rows || i >= n {
                 0.0
             } else if k < rows {
-                match self.ring_circulation {
-                    RingCirculation::AtShedding => self.row_gamma[k * n + i],
-                    RingCirculation::MidInterval => {
-                        0.5 * (self.row_gamma[k * n + i] + self.row_gamma[(k - 1) * n + i])
-                    }
-                }
+                self.ring_gamma(k, i)
             } else {
                 bound.map(|b| b.gamma[i]).unwrap_or(0.0)
             }

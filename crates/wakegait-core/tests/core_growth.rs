@@ -104,7 +104,8 @@ fn mixed_core_radii_treecode_and_f32_agree_with_direct_summation() {
 fn segment_cores_grow_with_their_age() {
     // A prescribed wake (rows stay put): spanwise edges of row k have the age of row k,
     // streamwise edges the mean age of their two rows, the bound vortex age 0; each radius is
-    // r_c² = r_c0² + 4αδν·age, compared to round-off.
+    // σ² = σ0² + 4δν·age (the law of the kernel's Gaussian core, DESIGN.md §6: not OLAF's
+    // peak-radius form with α = 1.25643, which grows σ 1.26× too fast), compared to round-off.
     let mut c = common::paper_case(
         Morphing::Rigid {
             flap: FourierSeries::sine(30f64.to_radians()),
@@ -136,8 +137,7 @@ fn segment_cores_grow_with_their_age() {
         "the same segments, in the same order"
     );
     assert_eq!(segs.core_radius.len(), segs.len());
-    let alpha = wakegait_core::biot_savart::LAMB_OSEEN_ALPHA;
-    let expected = |age: f64| (r0 * r0 + 4.0 * alpha * 40.0 * 1.5e-5 * age).sqrt();
+    let expected = |age: f64| (r0 * r0 + 4.0 * 40.0 * 1.5e-5 * age).sqrt();
     // Age of each end point: found by position (wake rows, or the quarter chord: age 0).
     let key = |p: [f64; 3]| p.map(|x| (x * 1e9).round() as i64);
     let mut age_of = std::collections::HashMap::new();
@@ -179,6 +179,7 @@ fn core_growth_changes_the_free_wake_and_keeps_it_finite() {
         2,
     );
     c.wake.mode = WakeMode::Free;
+    c.wake.core_growth = None;
     let plain = simulate(&c, &mut |_| {}).unwrap();
     c.wake.core_growth = Some(CoreGrowth {
         eddy_viscosity_factor: 40.0,

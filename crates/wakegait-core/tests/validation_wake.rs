@@ -118,7 +118,7 @@ fn merged_edges_equal_the_sum_of_individual_rings() {
     for k in 1..w.rows() {
         let (back, front) = (w.row(k - 1), w.row(k));
         for i in 0..n {
-            let g = w.row_circulation(k)[i];
+            let g = w.ring_gamma(k, i);
             let c = [front[i + 1], front[i], back[i], back[i + 1]];
             for e in 0..4 {
                 let (a, b) = (c[e], c[(e + 1) % 4]);
