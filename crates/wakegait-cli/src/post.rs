@@ -11,7 +11,7 @@
 use std::path::Path;
 
 use wakegait_core::biot_savart::{CoreModel, Points, Segments};
-use wakegait_core::field::{Grid, GridResolution, velocity_at_with, vorticity_on_grid};
+use wakegait_core::field::{Grid, GridResolution, velocity_at_with, vorticity_on_grid_above};
 use wakegait_core::isosurface::{TriMesh, marching_cubes};
 use wakegait_core::kinematics::{V3, WingState};
 use wakegait_core::simulation::{SimulationResult, Snapshot};
@@ -34,6 +34,10 @@ pub const ISO_LEVELS: [(f64, [u8; 3], &str); 4] = [
     (-300.0, [31, 119, 180], "ω_x = −300 1/s"),
     (-100.0, [23, 190, 207], "ω_x = −100 1/s"),
 ];
+
+/// Contributions of a segment below this [1/s] are dropped from the vorticity grids (10⁻³ of
+/// the lowest iso-level; bounds the cost of wide, weak old cores).
+pub const VORTICITY_FLOOR: f64 = 0.1;
 
 /// Grid points of the vorticity grid per snapshot (spacing follows from the box).
 pub const GRID_POINTS: usize = 400_000;
@@ -263,7 +267,7 @@ pub fn post_process(
         let (lo, hi) = recent_box(s, case.steps_per_cycle);
         let grid = Grid::around(lo, hi, 3.0 * sigma, GridResolution::MaxPoints(GRID_POINTS))
             .map_err(|e| Failure::Run(format!("grid: {e}")))?;
-        let omega = vorticity_on_grid(&segs, &grid, sigma, 4.0)
+        let omega = vorticity_on_grid_above(&segs, &grid, sigma, 4.0, VORTICITY_FLOOR)
             .map_err(|e| Failure::Run(format!("vorticity: {e}")))?;
         let wx: Vec<f64> = omega.iter().map(|w| w[0]).collect();
         let mut meshes = vec![];
@@ -364,7 +368,7 @@ pub fn post_process(
             ],
             dims: [1, ny, nz],
         };
-        let om = vorticity_on_grid(&segs, &plane, sigma, 4.0)
+        let om = vorticity_on_grid_above(&segs, &plane, sigma, 4.0, VORTICITY_FLOOR)
             .map_err(|e| Failure::Run(format!("section: {e}")))?;
         let values: Vec<f64> = om.iter().map(|w| w[0]).collect();
         let mut pts = Points::default();

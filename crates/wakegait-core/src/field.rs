@@ -660,11 +660,53 @@ pub fn vorticity_on_grid(
     sigma: f64,
     cutoff_sigmas: f64,
 ) -> Result<Vec<[f64; 3]>, ParamError> {
+    vorticity_on_grid_above(segments, grid, sigma, cutoff_sigmas, 0.0)
+}
+
+/// As [`vorticity_on_grid`], also dropping each segment where its own contribution is below
+/// `floor` [1/s] (≥ 0): segment i reaches only to ρ = σ_i·min(c, √ln(|Γ_i|/(πσ_i²·floor)))
+/// and a segment whose peak |Γ_i|/(πσ_i²) is below `floor` is skipped. Each dropped
+/// contribution is below `floor`. With grown cores (σ of old segments ≫ σ0) this bounds the
+/// cost: a weak, wide old core no longer touches the whole grid.
+pub fn vorticity_on_grid_above(
+    segments: &Segments,
+    grid: &Grid,
+    sigma: f64,
+    cutoff_sigmas: f64,
+    floor: f64,
+) -> Result<Vec<[f64; 3]>, ParamError> {
     ParamError::check_positive("sigma", sigma)?;
+    if !(floor >= 0.0 && floor.is_finite()) {
+        return Err(ParamError::new("floor", floor, ">= 0 and finite".into()));
+    }
     ParamError::check_positive("cutoff_sigmas", cutoff_sigmas)?;
     grid.validate()?;
     let mut out = vec![[0.0; 3]; grid.len()];
-    let segs = gauss_segments(segments, sigma);
+    let mut segs = gauss_segments(segments, sigma);
+    // Reach of each segment in units of its σ (floor: where its contribution drops below it).
+    let reach: Vec<f64> = segs
+        .iter()
+        .map(|s| {
+            if floor > 0.0 {
+                let r = (s.amp.abs() / floor).ln();
+                if r > 0.0 { r.sqrt().min(cutoff_sigmas) } else { 0.0 }
+            } else {
+                cutoff_sigmas
+            }
+        })
+        .collect();
+    let keep: Vec<bool> = reach.iter().map(|&r| r > 0.0).collect();
+    let mut reach_kept = vec![];
+    let mut i = 0;
+    segs.retain(|_| {
+        let k = keep[i];
+        if k {
+            reach_kept.push(reach[i]);
+        }
+        i += 1;
+        k
+    });
+    let reach = reach_kept;
     let radius = cutoff_sigmas * segments.max_core_radius(sigma);
     if !radius.is_finite() {
         return Err(ParamError::new(
@@ -679,7 +721,7 @@ pub fn vorticity_on_grid(
     // Bin each segment into the planes its capsule crosses (increasing segment index per bin).
     let mut bins: Vec<Vec<usize>> = vec![Vec::new(); nz];
     for (si, s) in segs.iter().enumerate() {
-        let radius = cutoff_sigmas / s.inv_sigma;
+        let radius = reach[si] / s.inv_sigma;
         let (zlo, zhi) = (s.a[2].min(s.b[2]) - radius, s.a[2].max(s.b[2]) + radius);
         if let Some((k0, k1)) = index_range(zlo, zhi, z0, hz, nz) {
             for bin in &mut bins[k0..=k1] {
@@ -695,7 +737,7 @@ pub fn vorticity_on_grid(
             let z = z0 + k as f64 * hz;
             for &si in bin {
                 let s = &segs[si];
-                let radius = cutoff_sigmas / s.inv_sigma;
+                let radius = reach[si] / s.inv_sigma;
                 let (ylo, yhi) = (s.a[1].min(s.b[1]) - radius, s.a[1].max(s.b[1]) + radius);
                 let Some((j0, j1)) = index_range(ylo, yhi, y0, hy, ny) else {
                     continue;

@@ -93,11 +93,12 @@ pub enum Symmetry {
 /// Arithmetic of the free wake's direct Biot–Savart sums.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Precision {
-    /// f64 kernel ([`crate::biot_savart`]) (default).
-    #[default]
+    /// f64 kernel ([`crate::biot_savart`]).
     F64,
     /// f32 kernel ([`crate::biot_savart_f32`], ≈ 2.5× the throughput, errors ≈ 1e-6 of the
-    /// largest velocity) for direct sums; treecode sums stay f64.
+    /// largest velocity) for direct sums; treecode sums stay f64 (default: these errors are
+    /// far below the wake's discretization error).
+    #[default]
     F32,
 }
 
@@ -127,7 +128,7 @@ pub struct CoreGrowth {
 
 /// Default eddy-viscosity factor δ of [`CoreGrowth`]: OpenFAST OLAF's default (`VortexCoreGrowthFactor`
 /// δ = 100; Shaler et al. 2020, NREL/TP-5000-75959). README ("Free wake") measures its effect.
-pub const DEFAULT_CORE_GROWTH_DELTA: f64 = 100.0;
+pub const DEFAULT_CORE_GROWTH_DELTA: f64 = 500.0;
 
 /// Kinematic viscosity of air at 20 °C [m²/s].
 pub const AIR_KINEMATIC_VISCOSITY: f64 = 1.5e-5;
@@ -201,6 +202,12 @@ pub fn default_shed_interval(steps_per_cycle: usize) -> usize {
         .unwrap_or(1)
 }
 
+/// Default age limit of a case file's free wake in gait cycles: rows older than this freeze
+/// (they still induce but stop moving), so W, the last cycle, stays free and a run costs about
+/// half (README, "Free wake"). Case files turn it into [`WakeParams::age_limit`] (steps); the
+/// core's [`WakeParams::default`] has no limit because it does not know the cycle length.
+pub const DEFAULT_FREEZE_AFTER_CYCLES: Option<f64> = Some(1.0);
+
 /// Wake parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WakeParams {
@@ -215,7 +222,7 @@ pub struct WakeParams {
     /// Wake time step in aero steps, k ≥ 1 (default 1): a row is shed and the wake advanced
     /// by Δt_w = k Δt every k-th step (see the module docs).
     pub shed_interval: usize,
-    /// Arithmetic of direct sums of the free wake (default f64).
+    /// Arithmetic of direct sums of the free wake (default f32).
     pub precision: Precision,
     /// Core radius growing with the age of each segment (default: [`CoreGrowth::default`],
     /// δ = 100; None = constant core).
@@ -235,7 +242,7 @@ impl Default for WakeParams {
             age_limit: None,
             symmetry: Symmetry::Auto,
             shed_interval: 1,
-            precision: Precision::F64,
+            precision: Precision::F32,
             core_growth: Some(CoreGrowth::default()),
             integrator: WakeIntegrator::default(),
             ring_circulation: RingCirculation::default(),

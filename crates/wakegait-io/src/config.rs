@@ -21,7 +21,7 @@ use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
 use wakegait_core::wake::{
     AgeLimit, CoreGrowth, Precision, RingCirculation, Symmetry, WakeIntegrator, WakeMode, WakeParams,
-    default_shed_interval,
+    DEFAULT_FREEZE_AFTER_CYCLES, default_shed_interval,
 };
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.
@@ -173,6 +173,8 @@ pub enum RawSymmetry {
 pub enum RawAgeAction {
     Freeze,
     Drop,
+    /// Every row stays free (no age limit).
+    None,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -900,7 +902,18 @@ fn validate_wake(
         RawCoreModel::None => CoreModel::None,
     };
     let age_limit = match (wk.max_age_cycles, wk.age_action) {
-        (None, None) => None,
+        (None, None) => DEFAULT_FREEZE_AFTER_CYCLES.map(|a| AgeLimit::Freeze {
+                max_age_steps: ((a * steps_per_cycle as f64).round() as usize).max(1),
+            }),
+        (None, Some(RawAgeAction::None)) => None,
+        (Some(a), Some(RawAgeAction::None)) => {
+            return Err(ConfigError::invalid(
+                ctx,
+                "wake.max_age_cycles",
+                a,
+                "absent with wake.age_action = \"none\" (no age limit)",
+            ));
+        }
         (None, Some(_)) => {
             return Err(ConfigError::invalid(
                 ctx,
@@ -915,6 +928,7 @@ fn validate_wake(
             Some(match action.unwrap_or(RawAgeAction::Freeze) {
                 RawAgeAction::Freeze => AgeLimit::Freeze { max_age_steps },
                 RawAgeAction::Drop => AgeLimit::Drop { max_age_steps },
+                RawAgeAction::None => unreachable!("handled above"),
             })
         }
     };
