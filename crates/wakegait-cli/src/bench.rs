@@ -185,6 +185,19 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         "40 elements, 100 steps/cycle, 3 cycles",
         format!("{:.1} ms", t * 1e3),
     );
+    // One design evaluation on the free wake with the defaults every case file gets (RK4,
+    // δ = 500, T/50, f32, mirror, rows older than a cycle frozen), and with AB2.
+    for (label, extra) in [
+        ("defaults (RK4)", ""),
+        ("defaults but AB2", "integrator = \"adams-bashforth2\"\n"),
+    ] {
+        let (t, _) = time_case(&paper_case_with(40, 100, 3, "free", extra), 1)?;
+        row(
+            &format!("design evaluation, free wake, {label} (paper case)"),
+            "40 elements, 100 steps/cycle, 3 cycles",
+            format!("{t:.2} s"),
+        );
+    }
     // One free-wake cycle from rest, a row every step and every 2 steps (mirror, f32).
     for k in [1, 2] {
         let extra = format!("shed_every_steps = {k}\nprecision = \"f32\"\n");
@@ -197,15 +210,21 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
     }
     let cycles = if quick { 1 } else { 3 };
     for (label, extra) in [
-        ("every point, a row every step", "symmetry = \"off\"\n"),
-        ("mirror symmetry, a row every step", ""),
         (
-            "mirror symmetry, a row every 2 steps",
-            "shed_every_steps = 2\n",
+            "every point, a row every step, f64",
+            "symmetry = \"off\"\nshed_every_steps = 1\nprecision = \"f64\"\nage_action = \"none\"\n",
+        ),
+        (
+            "mirror symmetry, a row every step, f64",
+            "shed_every_steps = 1\nprecision = \"f64\"\nage_action = \"none\"\n",
+        ),
+        (
+            "mirror symmetry, a row every 2 steps, f64",
+            "shed_every_steps = 2\nprecision = \"f64\"\nage_action = \"none\"\n",
         ),
         (
             "mirror symmetry, a row every 2 steps, f32 sums",
-            "shed_every_steps = 2\nprecision = \"f32\"\n",
+            "shed_every_steps = 2\nprecision = \"f32\"\nage_action = \"none\"\n",
         ),
         (
             "mirror symmetry, a row every 2 steps, f32 sums, frozen after 1 cycle (default run)",

@@ -147,7 +147,8 @@ impl TriMesh {
         if !(total > 0.0) {
             return 0.0;
         }
-        areas.iter().filter(|&&a| a < fraction * total).sum::<f64>() / total
+        // `+ 0.0`: an empty f64 sum is −0.0.
+        (areas.iter().filter(|&&a| a < fraction * total).sum::<f64>() + 0.0) / total
     }
 
     /// Volume enclosed by the surface \[m³\] by the divergence theorem, Σ a·(b×c)/6 over the

@@ -2,16 +2,19 @@
 //!
 //! Each step m (t_{m−1} → t_m = m Δt), with the wake time step k = `wake.shed_interval`
 //! (1 = every step; see [`crate::wake`]):
-//! 1. free wake, when m − 1 is a multiple of k: induced velocity at every moving wake point
-//!    from the lattice at t_{m−1} (mirrored for a symmetric gait; per-segment cores with core
-//!    growth; reused from a snapshot taken at t_{m−1});
+//! 1. free wake, when m − 1 is a multiple of k: with Adams–Bashforth 2, the induced velocity
+//!    at every moving wake point from the lattice at t_{m−1} (mirrored for a symmetric gait;
+//!    per-segment cores with core growth); with Runge–Kutta (default) only a stage-1 velocity
+//!    reused from a snapshot taken at t_{m−1}, if any;
 //! 2. aerodynamic state ξ = (Γ, λ) advanced by classical RK4 in [`stable_substeps`] equal
 //!    sub-steps (kinematic inputs exact at t_{m−1}, t_{m−1} + Δt/2, t_m with one sub-step; from
 //!    the cubic through the exact kinematics at t_{m−1} + {0, ⅓, ⅔, 1} Δt with several);
 //! 3. loads at t_m (added mass uses dw_mid/dt from a centred difference of the analytic normal
 //!    velocity, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸ relative, far below the model error);
-//! 4. when m is a multiple of k: wake points moved to t_m (Adams–Bashforth 2 over k Δt for a
-//!    free wake), then a new row is shed from the trailing edge at t_m with Γ(t_m).
+//! 4. when m is a multiple of k: wake points moved to t_m over Δt_w = k Δt (a free wake: RK4
+//!    or RK3 with the wing's quarter chord and Γ at the stage times, [`crate::wake_step`]; or
+//!    AB2 with the velocity of step 1), then a new row is shed from the trailing edge at t_m
+//!    with Γ(t_m).
 //!
 //! Initial condition: ξ = 0 at t = 0 (impulsive start), which is what the Wagner
 //! verification needs; for gaits, transient cycles are discarded by the caller's averages.

@@ -20,24 +20,34 @@
 //!   Segments with exactly zero circulation (e.g. the trailing edge at shedding) are skipped.
 //!
 //! **Motion.** `Free`: each point moves with the induced velocity of the whole system (bound +
-//! wake), second-order Adams–Bashforth `x ← x + Δt (3/2 u_n − 1/2 u_{n−1})` (first step of a
-//! point: Euler); `Prescribed`: points stay where they were shed (inertial frame); `Off`: no wake.
+//! wake), by [`WakeIntegrator::RungeKutta4`] (default) or RK3 with the wing's lattice at the
+//! stage times (order, stability and the Γ interpolation between aero steps:
+//! `wake_step`'s module docs and [`WakeIntegrator`]), or by Adams–Bashforth 2
+//! `x ← x + Δt (3/2 u_n − 1/2 u_{n−1})` (first step of a point: Euler), which is unstable for
+//! the rotation near a core (DESIGN.md §6); `Prescribed`: points stay where they were shed
+//! (inertial frame); `Off`: no wake.
+//!
+//! **Ring circulation.** By default ([`RingCirculation::MidInterval`]) the ring between the rows
+//! shed at t_(k−1) and t_k carries ½(Γ(t_(k−1)) + Γ(t_k)), so each spanwise edge holds the
+//! vorticity shed around the time its row was shed (second order in Δt_w; measured: the wake's
+//! difference under halving of Δt_w falls 2–3×, README "Free wake").
 //! Rows older than `max_age` can be frozen (still induce, stop moving) or dropped.
 //!
 //! **Wake time step.** The wake does not feed back into the loads, so its time resolution is
 //! its own: with `shed_interval = k` a row is shed every k-th aero step (carrying Γ(t) of
-//! that step) and a free wake is advanced by AB2 with Δt_w = k Δt, from velocities evaluated at
-//! the previous shedding time. Between sheds the bound ring reaches back from the quarter
+//! that step) and a free wake is advanced by one step of Δt_w = k Δt (case files default to
+//! [`default_shed_interval`], ≈ T/50). Between sheds the bound ring reaches back from the quarter
 //! chord to the newest row (the TE has moved on by < k Δt); Kelvin's theorem holds as before.
 //! Rows are U k Δt apart: the sheet stays smooth while that spacing is at most about the core
 //! radius. The cost of a free wake falls like k⁻³ (k× fewer targets, sources and
 //! evaluations). The same option as `DTfvw` of OpenFAST's free vortex wake module (Shaler
 //! et al. 2020, NREL/TP-5000-75959).
 //!
-//! **Core growth** (optional, DESIGN.md §6): r_c² = r_c0² + 4 α δ ν τ with τ the age of a
-//! segment (spanwise edge: its row; streamwise edge: the mean of its two rows; bound vortex: 0).
+//! **Core growth** (default, DESIGN.md §6): σ² = σ0² + 4 δ ν τ with τ the age of a segment
+//! (spanwise edge: its row; streamwise edge: the mean of its two rows; bound vortex: 0), σ the
+//! Gaussian radius of the kernel's Lamb–Oseen factor 1 − exp(−ρ²/σ²) (see [`CoreGrowth`]).
 //! The Biot–Savart sums then use a core radius per segment; the treecode bounds its
-//! regularization error with the largest.
+//! regularization error with the largest. Default δ = [`DEFAULT_CORE_GROWTH_DELTA`].
 //!
 //! **Precision.** With [`Precision::F32`] the direct sums of the free wake run in single
 //! precision (positions and the time integration stay f64): relative velocity errors ≈ 1e-6,
@@ -120,14 +130,16 @@ pub const F32_AUTO_THRESHOLD_FACTOR: f64 = 100.0;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoreGrowth {
     /// Eddy-viscosity coefficient δ (dimensionless, ≥ 1; 1 = laminar diffusion). Default
-    /// [`DEFAULT_CORE_GROWTH_DELTA`] = 100, OpenFAST OLAF's default (its guidance 1–1000).
+    /// [`DEFAULT_CORE_GROWTH_DELTA`] = 500 (OpenFAST OLAF's guidance 1–1000, its default 100).
     pub eddy_viscosity_factor: f64,
     /// Kinematic viscosity ν [m²/s] (default 1.5e-5, air at 20 °C).
     pub kinematic_viscosity: f64,
 }
 
-/// Default eddy-viscosity factor δ of [`CoreGrowth`]: OpenFAST OLAF's default (`VortexCoreGrowthFactor`
-/// δ = 100; Shaler et al. 2020, NREL/TP-5000-75959). README ("Free wake") measures its effect.
+/// Default eddy-viscosity factor δ of [`CoreGrowth`]: 500, inside OpenFAST OLAF's guidance
+/// 1–1000 (its default is 100; Shaler et al. 2020, NREL/TP-5000-75959). Measured (README,
+/// "Free wake"): the smallest of 100, 200, 300, 500, 1000 for which W of the paper-size case
+/// converges under halving of the wake time step (median < 1 mm, p95 < 5 mm).
 pub const DEFAULT_CORE_GROWTH_DELTA: f64 = 500.0;
 
 /// Kinematic viscosity of air at 20 °C [m²/s].
@@ -225,7 +237,7 @@ pub struct WakeParams {
     /// Arithmetic of direct sums of the free wake (default f32).
     pub precision: Precision,
     /// Core radius growing with the age of each segment (default: [`CoreGrowth::default`],
-    /// δ = 100; None = constant core).
+    /// δ = 500; None = constant core).
     pub core_growth: Option<CoreGrowth>,
     /// Time integrator of a free wake (default [`WakeIntegrator::RungeKutta4`]).
     pub integrator: WakeIntegrator,

@@ -423,3 +423,28 @@ fn mesh_does_not_depend_on_thread_count() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
 }
+
+#[test]
+fn fragment_share_counts_the_area_of_small_components() {
+    // A unit right triangle pair (area 1, one component: they share an edge) and a separate
+    // small triangle of area 0.01: the small one holds 0.01/1.01 of the area, < 2 % each.
+    let mut m = TriMesh::default();
+    m.vertices = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [5.0, 0.0, 0.0],
+        [5.2, 0.0, 0.0],
+        [5.0, 0.1, 0.0],
+    ];
+    m.normals = vec![[0.0, 0.0, 1.0]; 7];
+    m.triangles = vec![[0, 1, 2], [0, 2, 3], [4, 5, 6]];
+    let areas = m.component_areas();
+    assert_eq!(areas.len(), 2);
+    assert!((areas[0] - 1.0).abs() < 1e-15 && (areas[1] - 0.01).abs() < 1e-15);
+    assert!((m.fragment_share(0.02) - 0.01 / 1.01).abs() < 1e-15);
+    // Below the fraction of no component: no fragments; an empty mesh: 0.
+    assert_eq!(m.fragment_share(0.005), 0.0);
+    assert_eq!(TriMesh::default().fragment_share(0.02), 0.0);
+}

@@ -466,3 +466,37 @@ fn timing_vorticity_on_grid_1e6_points() {
     let evals = s.len() as f64 * capsule / grid.spacing[0].powi(3);
     eprintln!("kernel: {per:.1} ns per evaluation (1 thread); binned ≈ {evals:.2e} evaluations");
 }
+
+#[test]
+fn each_segment_uses_its_own_core_radius_and_the_floor_bounds_what_is_dropped() {
+    // Two segments with their own σ (1 cm and 4 cm, as grown cores): the binned grid equals the
+    // sum of each segment's closed form with its own σ (round-off); with a floor, each point
+    // loses at most `floor` per segment.
+    let mut segs = Segments::default();
+    segs.push([0.0, 0.0, 0.0], [0.2, 0.0, 0.0], 0.1);
+    segs.push([0.0, 0.05, 0.02], [0.0, 0.25, 0.02], -0.05);
+    segs.core_radius = vec![0.01, 0.04];
+    let grid = Grid::new([-0.1, -0.1, -0.1], [0.01, 0.01, 0.01], [31, 41, 21]).unwrap();
+    let w = vorticity_on_grid(&segs, &grid, 0.02, 6.0).unwrap();
+    let floor = 0.5;
+    let wf = wakegait_core::field::vorticity_on_grid_above(&segs, &grid, 0.02, 6.0, floor)
+        .unwrap();
+    let mut peak = 0.0f64;
+    for (idx, (v, vf)) in w.iter().zip(&wf).enumerate() {
+        let [i, j, k] = grid.ijk(idx);
+        let p = grid.point(i, j, k);
+        let mut want = [0.0; 3];
+        for s in 0..2 {
+            let o = segment_vorticity(segs.a(s), segs.b(s), segs.gamma[s], p, segs.core_radius[s]);
+            (0..3).for_each(|c| want[c] += o[c]);
+        }
+        for c in 0..3 {
+            peak = peak.max(want[c].abs());
+            // 6σ cutoff: exp(−36) of each peak; round-off of the erf closed form.
+            assert!((v[c] - want[c]).abs() < 1e-9 * (1.0 + want[c].abs()), "{v:?} vs {want:?}");
+            assert!((vf[c] - want[c]).abs() <= 2.0 * floor, "floor: {vf:?} vs {want:?}");
+        }
+    }
+    // The 1 cm core peaks at Γ/(πσ²) = 318 1/s; the field is not trivially small.
+    assert!(peak > 100.0);
+}
