@@ -135,8 +135,13 @@ fn out_of_range_values_name_the_field_value_and_range() {
     );
     assert_input_error(
         "core-growth-nu",
-        "[wake]\nkinematic_viscosity = 1e-5\n",
-        &["wake.core_growth_delta", "kinematic_viscosity"],
+        "[wake]\nkinematic_viscosity = -1e-5\n",
+        &["wake.kinematic_viscosity", "-0.00001"],
+    );
+    assert_input_error(
+        "age-none-with-age",
+        "[wake]\nmax_age_cycles = 1.0\nage_action = \"none\"\n",
+        &["wake.max_age_cycles", "absent"],
     );
     assert_input_error(
         "core-growth-no-core",
