@@ -96,13 +96,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for v in &variants {
         let coarse = case(v, cycles, elements, spc)?;
         let k = coarse.params.wake.shed_interval;
-        let fine = if k % 2 == 0 {
+        let fine = if k.is_multiple_of(2) {
             let mut c = coarse.clone();
             c.params.wake.shed_interval = k / 2;
             c
         } else {
             let s = coarse.steps_per_cycle * 2;
-            case(&format!("{v};shed_every_steps = {k}"), cycles, elements, Some(s))?
+            case(
+                &format!("{v};shed_every_steps = {k}"),
+                cycles,
+                elements,
+                Some(s),
+            )?
         };
         let t = Instant::now();
         let a = simulate(&coarse.params, &mut |_| {})?;
@@ -139,7 +144,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let d = aw.matched_row_distances(&bw, since);
         let mut all: Vec<f64> = d.iter().map(|x| x.2 * 1e3).collect();
         all.sort_by(f64::total_cmp);
-        let label = if v.is_empty() { "(defaults)" } else { v.as_str() };
+        let label = if v.is_empty() {
+            "(defaults)"
+        } else {
+            v.as_str()
+        };
         print!(
             "{label:>40} {:>9.3} {:>9.3} {ta:>7.2} {tb:>7.2} ",
             percentile(&all, 0.5),
@@ -161,4 +170,3 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     Ok(())
 }
-

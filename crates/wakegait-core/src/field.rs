@@ -689,7 +689,11 @@ pub fn vorticity_on_grid_above(
         .map(|s| {
             if floor > 0.0 {
                 let r = (s.amp.abs() / floor).ln();
-                if r > 0.0 { r.sqrt().min(cutoff_sigmas) } else { 0.0 }
+                if r > 0.0 {
+                    r.sqrt().min(cutoff_sigmas)
+                } else {
+                    0.0
+                }
             } else {
                 cutoff_sigmas
             }

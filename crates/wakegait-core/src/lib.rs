@@ -32,6 +32,6 @@ pub mod metrics;
 pub mod simulation;
 pub mod treecode;
 pub mod wake;
-mod wake_step;
+pub mod wake_step;
 
 pub use error::{NumericalError, ParamError};

@@ -22,7 +22,7 @@
 //! **Motion.** `Free`: each point moves with the induced velocity of the whole system (bound +
 //! wake), by [`WakeIntegrator::RungeKutta4`] (default) or RK3 with the wing's lattice at the
 //! stage times (order, stability and the Γ interpolation between aero steps:
-//! `wake_step`'s module docs and [`WakeIntegrator`]), or by Adams–Bashforth 2
+//! [`crate::wake_step`]'s module docs and [`WakeIntegrator`]), or by Adams–Bashforth 2
 //! `x ← x + Δt (3/2 u_n − 1/2 u_{n−1})` (first step of a point: Euler), which is unstable for
 //! the rotation near a core (DESIGN.md §6); `Prescribed`: points stay where they were shed
 //! (inertial frame); `Off`: no wake.
@@ -179,9 +179,13 @@ pub enum WakeIntegrator {
     RungeKutta4,
 }
 
+/// An explicit Runge–Kutta tableau: nodes c, the strictly lower rows of a (row i has i
+/// entries), weights b.
+pub type Tableau = (&'static [f64], &'static [&'static [f64]], &'static [f64]);
+
 impl WakeIntegrator {
     /// Butcher tableau (c, a, b) of the Runge–Kutta methods; None for Adams–Bashforth.
-    pub fn tableau(self) -> Option<(&'static [f64], &'static [&'static [f64]], &'static [f64])> {
+    pub fn tableau(self) -> Option<Tableau> {
         match self {
             Self::AdamsBashforth2 => None,
             Self::RungeKutta3 => Some((
@@ -481,7 +485,11 @@ impl Wake {
     /// `other` (same number of columns), for rows shed at or after `since_step`:
     /// (shed step, column, distance), oldest first. Rows without a partner are skipped (e.g. a
     /// wake shed every 2 steps against one shed every step: every second row of the finer).
-    pub fn matched_row_distances(&self, other: &Wake, since_step: usize) -> Vec<(usize, usize, f64)> {
+    pub fn matched_row_distances(
+        &self,
+        other: &Wake,
+        since_step: usize,
+    ) -> Vec<(usize, usize, f64)> {
         let mut out = vec![];
         if self.columns != other.columns {
             return out;

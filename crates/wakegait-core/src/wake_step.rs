@@ -25,10 +25,10 @@
 //! The newest row (shed at t0 at the trailing edge) moves like every other free row; the row
 //! shed at t1 is appended after the step (see [`crate::simulation`]).
 
+use crate::aero::AeroInput;
 use crate::biot_savart::Segments;
 use crate::field::{FieldParams, VorticityMethod};
 use crate::kinematics::{Detail, Kinematics, V3, WingState};
-use crate::aero::AeroInput;
 use crate::simulation::{SimError, StepRecord, check_wake_velocity};
 use crate::wake::{BoundLattice, Wake, WakeIntegrator, WakeParams};
 

@@ -428,18 +428,19 @@ fn mesh_does_not_depend_on_thread_count() {
 fn fragment_share_counts_the_area_of_small_components() {
     // A unit right triangle pair (area 1, one component: they share an edge) and a separate
     // small triangle of area 0.01: the small one holds 0.01/1.01 of the area, < 2 % each.
-    let mut m = TriMesh::default();
-    m.vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [5.0, 0.0, 0.0],
-        [5.2, 0.0, 0.0],
-        [5.0, 0.1, 0.0],
-    ];
-    m.normals = vec![[0.0, 0.0, 1.0]; 7];
-    m.triangles = vec![[0, 1, 2], [0, 2, 3], [4, 5, 6]];
+    let m = TriMesh {
+        vertices: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [5.0, 0.0, 0.0],
+            [5.2, 0.0, 0.0],
+            [5.0, 0.1, 0.0],
+        ],
+        normals: vec![[0.0, 0.0, 1.0]; 7],
+        triangles: vec![[0, 1, 2], [0, 2, 3], [4, 5, 6]],
+    };
     let areas = m.component_areas();
     assert_eq!(areas.len(), 2);
     assert!((areas[0] - 1.0).abs() < 1e-15 && (areas[1] - 0.01).abs() < 1e-15);

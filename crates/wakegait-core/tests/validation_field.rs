@@ -479,8 +479,7 @@ fn each_segment_uses_its_own_core_radius_and_the_floor_bounds_what_is_dropped() 
     let grid = Grid::new([-0.1, -0.1, -0.1], [0.01, 0.01, 0.01], [31, 41, 21]).unwrap();
     let w = vorticity_on_grid(&segs, &grid, 0.02, 6.0).unwrap();
     let floor = 0.5;
-    let wf = wakegait_core::field::vorticity_on_grid_above(&segs, &grid, 0.02, 6.0, floor)
-        .unwrap();
+    let wf = wakegait_core::field::vorticity_on_grid_above(&segs, &grid, 0.02, 6.0, floor).unwrap();
     let mut peak = 0.0f64;
     for (idx, (v, vf)) in w.iter().zip(&wf).enumerate() {
         let [i, j, k] = grid.ijk(idx);
@@ -493,8 +492,14 @@ fn each_segment_uses_its_own_core_radius_and_the_floor_bounds_what_is_dropped() 
         for c in 0..3 {
             peak = peak.max(want[c].abs());
             // 6σ cutoff: exp(−36) of each peak; round-off of the erf closed form.
-            assert!((v[c] - want[c]).abs() < 1e-9 * (1.0 + want[c].abs()), "{v:?} vs {want:?}");
-            assert!((vf[c] - want[c]).abs() <= 2.0 * floor, "floor: {vf:?} vs {want:?}");
+            assert!(
+                (v[c] - want[c]).abs() < 1e-9 * (1.0 + want[c].abs()),
+                "{v:?} vs {want:?}"
+            );
+            assert!(
+                (vf[c] - want[c]).abs() <= 2.0 * floor,
+                "floor: {vf:?} vs {want:?}"
+            );
         }
     }
     // The 1 cm core peaks at Γ/(πσ²) = 318 1/s; the field is not trivially small.

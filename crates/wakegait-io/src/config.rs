@@ -20,8 +20,8 @@ use wakegait_core::linkage::LinkageParams;
 use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
 use wakegait_core::wake::{
-    AgeLimit, CoreGrowth, Precision, RingCirculation, Symmetry, WakeIntegrator, WakeMode, WakeParams,
-    DEFAULT_FREEZE_AFTER_CYCLES, default_shed_interval,
+    AgeLimit, CoreGrowth, DEFAULT_FREEZE_AFTER_CYCLES, Precision, RingCirculation, Symmetry,
+    WakeIntegrator, WakeMode, WakeParams, default_shed_interval,
 };
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.
@@ -820,7 +820,12 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         ..AeroParams::default()
     };
 
-    let wake = validate_wake(ctx, &raw.wake.clone().unwrap_or_default(), span, steps_per_cycle)?;
+    let wake = validate_wake(
+        ctx,
+        &raw.wake.clone().unwrap_or_default(),
+        span,
+        steps_per_cycle,
+    )?;
     let mode = wake.mode;
 
     let out = raw.output.clone().unwrap_or_default();
@@ -903,8 +908,8 @@ fn validate_wake(
     };
     let age_limit = match (wk.max_age_cycles, wk.age_action) {
         (None, None) => DEFAULT_FREEZE_AFTER_CYCLES.map(|a| AgeLimit::Freeze {
-                max_age_steps: ((a * steps_per_cycle as f64).round() as usize).max(1),
-            }),
+            max_age_steps: ((a * steps_per_cycle as f64).round() as usize).max(1),
+        }),
         (None, Some(RawAgeAction::None)) => None,
         (Some(a), Some(RawAgeAction::None)) => {
             return Err(ConfigError::invalid(
@@ -972,7 +977,7 @@ fn validate_wake(
     let delta = match wk.core_growth_delta {
         None if core.radius().is_none() || d.core_growth.is_none() => None,
         None => Some(default_growth.eddy_viscosity_factor),
-        Some(v) if v == 0.0 => None,
+        Some(0.0) => None,
         Some(v) => {
             if core.radius().is_none() {
                 return Err(ConfigError::invalid(
@@ -982,7 +987,14 @@ fn validate_wake(
                     "0 (no growth) with core_model = \"none\" (no core to grow)",
                 ));
             }
-            Some(check_range(ctx, "wake.core_growth_delta", v, 1.0, 1e4, false)?)
+            Some(check_range(
+                ctx,
+                "wake.core_growth_delta",
+                v,
+                1.0,
+                1e4,
+                false,
+            )?)
         }
     };
     let kinematic_viscosity = check_range(
@@ -1028,5 +1040,4 @@ fn validate_wake(
             Some(RawRingCirculation::AtShedding) => RingCirculation::AtShedding,
         },
     })
-
 }

@@ -32,7 +32,9 @@ fn case(elements: usize, steps_per_cycle: usize, shed: Option<usize>) -> Case {
     );
     // The file states the default wake time step for 100 steps per cycle; let the default
     // rule choose it here unless a value is asked for.
-    let k = shed.map(|k| format!("shed_every_steps = {k}")).unwrap_or_default();
+    let k = shed
+        .map(|k| format!("shed_every_steps = {k}"))
+        .unwrap_or_default();
     text = text.replace("shed_every_steps = 2", &k);
     text = text.replace("vtk = true", "vtk = false");
     text = text.replace("figures = true", "figures = false");
@@ -47,7 +49,7 @@ fn case(elements: usize, steps_per_cycle: usize, shed: Option<usize>) -> Case {
 fn halving_difference(elements: usize, steps_per_cycle: usize) -> (f64, f64) {
     let coarse = case(elements, steps_per_cycle, None);
     let k = coarse.params.wake.shed_interval;
-    let (fine, scale) = if k % 2 == 0 {
+    let (fine, scale) = if k.is_multiple_of(2) {
         (case(elements, steps_per_cycle, Some(k / 2)), 1)
     } else {
         (case(elements, 2 * steps_per_cycle, Some(k)), 2)
@@ -58,7 +60,7 @@ fn halving_difference(elements: usize, steps_per_cycle: usize) -> (f64, f64) {
         // Fine steps are half as long: step 2s of the fine run is step s of the coarse one.
         let mut w = wakegait_core::wake::Wake::new(b.columns);
         for r in 0..b.rows() {
-            if b.shed_step[r] % 2 == 0 {
+            if b.shed_step[r].is_multiple_of(2) {
                 w.shed(b.shed_step[r] / 2, b.row(r), b.row_circulation(r));
             }
         }
