@@ -19,7 +19,9 @@ use wakegait_core::treecode::induced_velocity_summed;
 use wakegait_core::wake::Wake;
 use wakegait_io::atomic::write_atomic;
 use wakegait_io::config::Case;
-use wakegait_io::vtk::{DataArray, ImageData, PolyData, imagedata_xml, polydata_xml};
+use wakegait_io::vtk::{
+    DataArray, Encoding, ImageData, PolyData, imagedata_xml_encoded, polydata_xml_encoded,
+};
 use wakegait_plot::{
     Camera, ColorbarSpec, Colormap, MeshColor, Overlay, Polyline, Scene, SceneMesh, SectionPlot,
     compose_grid, render_scene, sections_figure,
@@ -49,21 +51,20 @@ pub struct FigurePhase {
     pub step: usize,
 }
 
-/// Three instants of the last cycle: mid-downstroke (fastest downward humerus), the bottom of
-/// the stroke and mid-upstroke (fastest upward humerus), found from the kinematics alone so
-/// they can be requested as snapshots before the run.
+/// Three instants of the last cycle: mid-downstroke (fastest downward tip), the bottom of
+/// the stroke and mid-upstroke (fastest upward tip), found from the kinematics alone so
+/// they can be requested as snapshots before the run (half-strokes by the tip, DESIGN.md §2).
 pub fn figure_phases(case: &Case) -> Vec<FigurePhase> {
     let p = &case.params;
     let steps = p.solver.steps;
     let spc = case.steps_per_cycle.min(steps);
     let first = steps - spc + 1;
-    let omega = 2.0 * std::f64::consts::PI * p.gait.frequency;
+    let kin = p.kinematics().ok();
     let rate = |s: usize| -> f64 {
         let t = s as f64 * p.solver.time_step;
-        p.gait
-            .left
-            .shape(p.gait.phase(t), omega)
-            .map(|q| q.humerus_rate)
+        kin.as_ref()
+            .and_then(|k| k.left_tip(t).ok())
+            .map(|(_, v)| v.z)
             .unwrap_or(0.0)
     };
     let steps_in: Vec<usize> = (first..=steps).collect();
@@ -299,7 +300,7 @@ pub fn post_process(
                     level.abs() as i64,
                     s.step
                 ));
-                let xml = polydata_xml(&mesh_to_polydata(&mesh))
+                let xml = polydata_xml_encoded(&mesh_to_polydata(&mesh), Encoding::ZlibF32)
                     .map_err(|e| Failure::Run(e.to_string()))?;
                 write_atomic(&path, xml.as_bytes()).map_err(io(&path))?;
             }
@@ -324,7 +325,8 @@ pub fn post_process(
                 dims: grid.dims,
                 point_data: vec![DataArray::scalars("omega_x", wx.clone())],
             };
-            let xml = imagedata_xml(&img).map_err(|e| Failure::Run(e.to_string()))?;
+            let xml = imagedata_xml_encoded(&img, Encoding::ZlibF32)
+                .map_err(|e| Failure::Run(e.to_string()))?;
             write_atomic(&path, xml.as_bytes()).map_err(io(&path))?;
         }
         let (wv, wt, _) = wing_mesh(&s.wing, &s.gamma);
