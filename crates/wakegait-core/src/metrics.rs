@@ -166,6 +166,7 @@ pub fn rings_shed_in(
             points: wake.points[a * c..(b + 1) * c].to_vec(),
             row_gamma: wake.row_gamma[a * n..(b + 1) * n].to_vec(),
             shed_step: wake.shed_step[a..=b].to_vec(),
+            ring_circulation: wake.ring_circulation,
             previous_velocity: wake.previous_velocity[a * c..(b + 1) * c].to_vec(),
         })
         .collect()
