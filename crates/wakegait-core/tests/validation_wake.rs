@@ -320,6 +320,8 @@ fn mirror_symmetry_gives_the_full_evaluation_and_a_mirrored_wake() {
     let mut c = armwing_case(12, 24, 2);
     c.solver.steps = 16;
     c.wake.mode = WakeMode::Free;
+    // f64 sums: the comparison is at f64 round-off (the default f32 sums differ by ~3e-9 m).
+    c.wake.precision = wakegait_core::wake::Precision::F64;
     assert!(c.uses_mirror_symmetry());
     let mirrored = simulate(&c, &mut |_| {}).unwrap();
     c.wake.symmetry = Symmetry::Off;
@@ -449,6 +451,7 @@ fn single_precision_sums_move_the_wake_like_double_precision() {
     c.solver.steps = 16;
     c.wake.mode = WakeMode::Free;
     c.wake.summation = Summation::Direct;
+    c.wake.precision = Precision::F64;
     let double = simulate(&c, &mut |_| {}).unwrap();
     c.wake.precision = Precision::F32;
     let single = simulate(&c, &mut |_| {}).unwrap();
