@@ -113,6 +113,7 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         summary["peak_negative_circulation"] = json!(strengths.peak_negative);
         if let Some((_, p, _, _)) = comparison.last().filter(|c| c.0 == case.name) {
             summary["omega_x_100_volume_m3"] = json!(p.omega_volume_100);
+            summary["iso_fragment_share"] = crate::post::fragments_json(&p.iso_fragments);
         }
         summaries.push(summary);
     }
@@ -135,21 +136,23 @@ fn half_stroke_volumes(
     case: &Case,
     result: &SimulationResult,
 ) -> Result<Option<(serde_json::Value, serde_json::Value)>, Failure> {
-    let Some(sigma) = case.params.wake.core.radius() else {
-        return Ok(None);
-    };
     if case.params.wake.mode == WakeMode::Off {
         return Ok(None);
     }
     let levels: Vec<f64> = post::ISO_LEVELS.iter().map(|l| l.0).collect();
-    let v = metrics::half_stroke_volumes(
+    let Some(v) = metrics::half_stroke_volumes(
         result,
         case.steps_per_cycle,
-        sigma,
+        &case.params.wake,
+        case.params.solver.time_step,
         &levels,
         post::GRID_POINTS,
+        post::VORTICITY_FLOOR,
     )
-    .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?;
+    .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?
+    else {
+        return Ok(None);
+    };
     let obj = |vols: &[f64]| {
         let mut m = serde_json::Map::new();
         for (l, v) in levels.iter().zip(vols) {

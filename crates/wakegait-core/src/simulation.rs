@@ -2,16 +2,19 @@
 //!
 //! Each step m (t_{m−1} → t_m = m Δt), with the wake time step k = `wake.shed_interval`
 //! (1 = every step; see [`crate::wake`]):
-//! 1. free wake, when m − 1 is a multiple of k: induced velocity at every moving wake point
-//!    from the lattice at t_{m−1} (mirrored for a symmetric gait; per-segment cores with core
-//!    growth; reused from a snapshot taken at t_{m−1});
+//! 1. free wake, when m − 1 is a multiple of k: with Adams–Bashforth 2, the induced velocity
+//!    at every moving wake point from the lattice at t_{m−1} (mirrored for a symmetric gait;
+//!    per-segment cores with core growth); with Runge–Kutta (default) only a stage-1 velocity
+//!    reused from a snapshot taken at t_{m−1}, if any;
 //! 2. aerodynamic state ξ = (Γ, λ) advanced by classical RK4 in [`stable_substeps`] equal
 //!    sub-steps (kinematic inputs exact at t_{m−1}, t_{m−1} + Δt/2, t_m with one sub-step; from
 //!    the cubic through the exact kinematics at t_{m−1} + {0, ⅓, ⅔, 1} Δt with several);
 //! 3. loads at t_m (added mass uses dw_mid/dt from a centred difference of the analytic normal
 //!    velocity, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸ relative, far below the model error);
-//! 4. when m is a multiple of k: wake points moved to t_m (Adams–Bashforth 2 over k Δt for a
-//!    free wake), then a new row is shed from the trailing edge at t_m with Γ(t_m).
+//! 4. when m is a multiple of k: wake points moved to t_m over Δt_w = k Δt (a free wake: RK4
+//!    or RK3 with the wing's quarter chord and Γ at the stage times, [`crate::wake_step`]; or
+//!    AB2 with the velocity of step 1), then a new row is shed from the trailing edge at t_m
+//!    with Γ(t_m).
 //!
 //! Initial condition: ξ = 0 at t = 0 (impulsive start), which is what the Wagner
 //! verification needs; for gaits, transient cycles are discarded by the caller's averages.
@@ -25,6 +28,7 @@ use crate::biot_savart::Segments;
 use crate::geometry::{BladeElements, Wing, WingParams};
 use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, V3, WingState};
 use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
+use crate::wake_step::{WakeStepper, uses_stages};
 
 /// Time discretization.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,6 +177,7 @@ pub fn simulate(
     let mut records = Vec::with_capacity(steps + 1);
     let mut snapshots = Vec::new();
     let mut wake = Wake::new(n + 1);
+    wake.ring_circulation = case.wake.ring_circulation;
     let mirror = case.uses_mirror_symmetry();
     let mut segments = Segments::default();
 
@@ -211,12 +216,21 @@ pub fn simulate(
     let mut in_two_thirds = AeroInput::default();
     let mut rk = Rk4Scratch::new(xi.len());
     let k = case.wake.shed_interval.max(1);
-    let mut wake_velocity: Option<(Vec<V3>, usize)> = None;
+    let mut wake_velocity: Option<(Option<Vec<V3>>, usize)> = None;
+    let stepper = WakeStepper {
+        kin: &kin,
+        params: &case.wake,
+        mirror,
+        time_step: dt,
+        speed: case.body.speed,
+    };
     for step in 1..=steps {
         let t0 = (step - 1) as f64 * dt;
         // 1. Wake velocity from the lattice at t0 (before the wing moves), at the start of each
         //    wake step (k = shed_interval aero steps; t0 is then the time of the newest row).
         //    Rows older than a freeze age neither move nor need a velocity (they still induce).
+        //    With a Runge–Kutta wake integrator only the stage-1 velocity is taken here (from a
+        //    snapshot at t0, if any); the stages are evaluated in step 4 ([`crate::wake_step`]).
         if (step - 1).is_multiple_of(k) && case.wake.mode == WakeMode::Free && wake.rows() > 0 {
             let frozen_before = match case.wake.age_limit {
                 Some(AgeLimit::Freeze { max_age_steps }) => {
@@ -227,19 +241,28 @@ pub fn simulate(
             let first_free_row = wake.first_row_shed_at_or_after(frozen_before);
             // A snapshot taken at the end of the previous step holds the same lattice's
             // velocities at every point: reuse them.
-            let u = match snapshots.last() {
-                Some(s) if s.step == step - 1 && first_free_row == 0 => s.wake_velocity.clone(),
-                _ => {
+            let reused = match snapshots.last() {
+                Some(s) if s.step == step - 1 && first_free_row == 0 => {
+                    Some(s.wake_velocity.clone())
+                }
+                _ => None,
+            };
+            let u = match reused {
+                Some(u) => Some(u),
+                None if !uses_stages(case.wake.integrator) => {
                     ll.outputs(&xi, &in0, &mut scratch);
                     let bound = BoundLattice {
                         quarter_chord: &ws0.edge_quarter_chord,
                         gamma: &scratch.gamma,
                     };
                     lattice_segments(&wake, &bound, &case.wake, step - 1, dt, &mut segments);
-                    wake.induced_velocity(&segments, &case.wake, first_free_row, mirror)
+                    Some(wake.induced_velocity(&segments, &case.wake, first_free_row, mirror))
                 }
+                None => None,
             };
-            check_wake_velocity(&u, &in0, case.body.speed, n + 1, step, t0)?;
+            if let Some(u) = &u {
+                check_wake_velocity(u, &in0, case.body.speed, n + 1, step, t0)?;
+            }
             wake_velocity = Some((u, first_free_row));
         }
 
@@ -277,8 +300,21 @@ pub fn simulate(
 
         // 4. Wake motion (one wake step Δt_w = k Δt) and shedding, every k-th step.
         if case.wake.mode != WakeMode::Off && step.is_multiple_of(k) {
-            if let Some((u, first_free_row)) = wake_velocity.take() {
-                wake.advance(&u, k as f64 * dt, first_free_row);
+            match wake_velocity.take() {
+                Some((u, first_free_row)) if uses_stages(case.wake.integrator) => {
+                    stepper.step(
+                        &mut wake,
+                        &in1,
+                        &records,
+                        step,
+                        k,
+                        first_free_row,
+                        u,
+                        &mut segments,
+                    )?;
+                }
+                Some((Some(u), first_free_row)) => wake.advance(&u, k as f64 * dt, first_free_row),
+                _ => {}
             }
             wake.shed(step, &ws1.edge_trailing, &scratch.gamma);
             if let Some(AgeLimit::Drop { max_age_steps }) = case.wake.age_limit {
@@ -502,7 +538,7 @@ fn check_state(xi: &[f64], n: usize, step: usize, time: f64) -> Result<(), Numer
 /// Wake points may not move faster than 100 times the fastest wing section (or the flight
 /// speed): a regularized wake induces at most ~Γ/r_c, far below that, so a faster point means
 /// the wake has blown up (e.g. a core radius far too small for the time step).
-fn check_wake_velocity(
+pub(crate) fn check_wake_velocity(
     u: &[V3],
     input: &AeroInput,
     speed: f64,
