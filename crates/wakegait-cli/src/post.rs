@@ -41,6 +41,10 @@ pub const ISO_LEVELS: [(f64, [u8; 3], &str); 4] = [
 /// the lowest iso-level; bounds the cost of wide, weak old cores).
 pub const VORTICITY_FLOOR: f64 = 0.1;
 
+/// |ω_x| [1/s] below which the `grid_*.vti` files store 0 (1 % of the lowest default
+/// iso-level, 100 1/s).
+pub const VTK_ZERO_OMEGA: f64 = 1.0;
+
 /// Grid points of the vorticity grid per snapshot (spacing follows from the box).
 pub const GRID_POINTS: usize = 400_000;
 
@@ -323,7 +327,14 @@ pub fn post_process(
                 origin: grid.origin,
                 spacing: grid.spacing,
                 dims: grid.dims,
-                point_data: vec![DataArray::scalars("omega_x", wx.clone())],
+                // |ω_x| below VTK_ZERO_OMEGA is written as 0: invisible next to the lowest
+                // iso-level, and the diffuse tails of grown cores then compress to almost nothing.
+                point_data: vec![DataArray::scalars(
+                    "omega_x",
+                    wx.iter()
+                        .map(|&v| if v.abs() < VTK_ZERO_OMEGA { 0.0 } else { v })
+                        .collect(),
+                )],
             };
             let xml = imagedata_xml_encoded(&img, Encoding::ZlibF32)
                 .map_err(|e| Failure::Run(e.to_string()))?;

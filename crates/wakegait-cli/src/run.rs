@@ -102,9 +102,13 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         summary["upstroke_vortex_strength"] = json!(strengths.upstroke);
         summary["downstroke_vortex_sign"] = json!(strengths.downstroke_sign);
         summary["upstroke_vortex_sign"] = json!(strengths.upstroke_sign);
-        if let Some(v) = half_stroke_volumes(case, &result)? {
+        if let Some(v) = half_stroke_volumes(case, &result, false)? {
             summary["downstroke_omega_x_volume_m3"] = v.0;
             summary["upstroke_omega_x_volume_m3"] = v.1;
+        }
+        if let Some(v) = half_stroke_volumes(case, &result, true)? {
+            summary["downstroke_omega_x_volume_as_shed_m3"] = v.0;
+            summary["upstroke_omega_x_volume_as_shed_m3"] = v.1;
         }
         summary["mean_downstroke_circulation"] = json!(strengths.mean_downstroke);
         summary["mean_upstroke_circulation"] = json!(strengths.mean_upstroke);
@@ -135,6 +139,7 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
 fn half_stroke_volumes(
     case: &Case,
     result: &SimulationResult,
+    as_shed: bool,
 ) -> Result<Option<(serde_json::Value, serde_json::Value)>, Failure> {
     if case.params.wake.mode == WakeMode::Off {
         return Ok(None);
@@ -148,6 +153,7 @@ fn half_stroke_volumes(
         &levels,
         post::GRID_POINTS,
         post::VORTICITY_FLOOR,
+        as_shed,
     )
     .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?
     else {

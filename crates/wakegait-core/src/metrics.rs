@@ -179,6 +179,10 @@ pub fn rings_shed_in(
 /// ([`rings_shed_in`]) on a grid of at most `max_points` points around them (margin 3σ of the
 /// widest core), and the volume enclosed by each marching-cubes iso-surface. `time_step` is
 /// the aero Δt \[s\]; a wake without a core (singular kernel) has no volumes (`None`).
+/// With `as_shed` every segment keeps the initial core σ0 instead (the vorticity at the
+/// concentration it was shed with, where the wake has carried it: the reading of a model
+/// without diffusion, such as the seed's).
+#[allow(clippy::too_many_arguments)]
 pub fn half_stroke_volumes(
     result: &SimulationResult,
     steps_per_cycle: usize,
@@ -187,7 +191,9 @@ pub fn half_stroke_volumes(
     levels: &[f64],
     max_points: usize,
     floor: f64,
+    as_shed: bool,
 ) -> Result<Option<HalfStrokeVolumes>, ParamError> {
+    let growth = wake.core_growth.filter(|_| !as_shed);
     let Some(sigma) = wake.core.radius() else {
         return Ok(None);
     };
@@ -196,13 +202,13 @@ pub fn half_stroke_volumes(
         let mut segments = Segments::default();
         let mut part = Segments::default();
         for w in rings_shed_in(result, steps_per_cycle, half) {
-            match &wake.core_growth {
+            match &growth {
                 Some(g) => w.segments_with_core_growth(None, g, sigma, step, time_step, &mut part),
                 None => w.segments(None, &mut part),
             }
             for i in 0..part.len() {
                 segments.push(part.a(i), part.b(i), part.gamma[i]);
-                if wake.core_growth.is_some() {
+                if growth.is_some() {
                     segments.core_radius.push(part.core_radius_or(i, sigma));
                 }
             }
