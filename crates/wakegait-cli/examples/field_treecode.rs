@@ -1,0 +1,71 @@
+//! Velocity of N_t field points (a regular grid around the wake) induced by N_s wake segments:
+//! treecode (tolerance 1e-4) against the direct sum, whose time is measured on a 1 % subset of
+//! the targets and scaled. Shows the treecode's cost growing like N log N.
+//!
+//! `cargo run --release -p wakegait-cli --example field_treecode`
+
+use std::time::Instant;
+
+use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity};
+use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
+
+fn main() {
+    let core = CoreModel::LambOseen { radius: 0.01 };
+    println!(
+        "| segments | grid points | tree [s] | direct (scaled from 1 %) [s] | speed-up | max error / max |u| (1 % subset) |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for (rows, side) in [(150, 50), (300, 63), (600, 79), (1200, 100)] {
+        let segs = wake_sheet_case(41, rows);
+        let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+        for s in 0..segs.len() {
+            for p in [segs.a(s), segs.b(s)] {
+                for d in 0..3 {
+                    lo[d] = lo[d].min(p[d]);
+                    hi[d] = hi[d].max(p[d]);
+                }
+            }
+        }
+        let mut targets = Points::default();
+        for k in 0..side {
+            for j in 0..side {
+                for i in 0..side {
+                    let f = |d: usize, q: usize| {
+                        lo[d] - 0.05 + (hi[d] - lo[d] + 0.1) * q as f64 / (side - 1) as f64
+                    };
+                    targets.push([f(0, i), f(1, j), f(2, k)]);
+                }
+            }
+        }
+        let n = targets.len();
+        let mut tree = vec![[0.0; 3]; n];
+        let t = Instant::now();
+        induced_velocity_treecode(&segs, &targets, core, &TreecodeParams::default(), &mut tree);
+        let t_tree = t.elapsed().as_secs_f64();
+        let mut subset = Points::default();
+        let idx: Vec<usize> = (0..n).step_by(100).collect();
+        for &i in &idx {
+            subset.push([targets.x[i], targets.y[i], targets.z[i]]);
+        }
+        let mut direct = vec![[0.0; 3]; idx.len()];
+        let t = Instant::now();
+        induced_velocity(&segs, &subset, core, &mut direct);
+        let t_direct = t.elapsed().as_secs_f64() * n as f64 / idx.len() as f64;
+        let norm = |u: &[f64; 3]| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+        let umax = direct.iter().map(norm).fold(0.0, f64::max);
+        let err = idx
+            .iter()
+            .zip(&direct)
+            .map(|(&i, d)| norm(&[tree[i][0] - d[0], tree[i][1] - d[1], tree[i][2] - d[2]]))
+            .fold(0.0, f64::max);
+        println!(
+            "| {} | {} | {:.2} | {:.1} | {:.0}× | {:.1e} |",
+            segs.len(),
+            n,
+            t_tree,
+            t_direct,
+            t_direct / t_tree,
+            err / umax
+        );
+    }
+}
