@@ -376,8 +376,10 @@ fn build_target(
     let gap_fraction = wakegait_core::geometry::Wing::new(base.wing)
         .map(|w| w.root_gap / base.wing.span)
         .map_err(|e| Failure::Input(e.to_string()))?;
+    // W has one row per wake time step: steps per cycle / shed interval rows.
+    let rows = spc / base.wake.shed_interval.max(1);
     let resample = |w: &WakeStructure, spacing| {
-        design::resample(w, spacing, spc, columns, gap_fraction)
+        design::resample(w, spacing, rows, columns, gap_fraction)
             .map_err(|e| Failure::Input(e.to_string()))
     };
     match input {
