@@ -157,7 +157,7 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
     }
 
     // One gait cycle without wake.
-    for elements in [20, 40, 80] {
+    for elements in [20, 40, 80, 160] {
         let (t, sub) = time_case(&paper_case(elements, 100, 1, "off"), reps)?;
         row(
             "one gait cycle, no wake (ULLT + Wagner, RK4)",

@@ -18,7 +18,7 @@
 //!   `g_i = −(U_i/c_i) Γ_i + ½ U_i² C_L,i`.
 //!
 //! State ξ = (a, λ_1, λ_2), 3n numbers, stored as the equivalent (Γ = S a, λ_1, λ_2) (see
-//! [`LiftingLine`]), integrated by the caller with classical RK4.
+//! [`LiftingLine`]), integrated by [`crate::integrator`] (a Rosenbrock-W scheme, order 3).
 //! Steady limit: λ_k → w_eff/(U ε_k), C_L → a0 w_eff/U, Γ = ½ U c C_L (classical lifting line).
 //!
 //! **Forces** per element (inertial frame):
@@ -223,19 +223,46 @@ impl LiftingLine {
         scratch: &mut AeroOutputs,
         dxi: &mut [f64],
     ) {
+        scratch.induced_downwash.resize(self.n, 0.0);
+        matvec(
+            &self.downwash_of_gamma,
+            &xi[..self.n],
+            &mut scratch.induced_downwash,
+        );
+        self.derivative_with_downwash(xi, &scratch.induced_downwash, input, dxi);
+    }
+
+    /// dξ/dt for state `xi` whose Prandtl downwash `w_ind = M Γ` [m/s] (len n) is already
+    /// known (the integrator of [`crate::integrator`] carries it along its stages, so a stage
+    /// costs no extra mat-vec): element-local, O(n).
+    pub fn derivative_with_downwash(
+        &self,
+        xi: &[f64],
+        downwash: &[f64],
+        input: &AeroInput,
+        dxi: &mut [f64],
+    ) {
         let n = self.n;
-        self.outputs(xi, input, scratch);
         let w = &self.params.wagner;
-        let (l1, l2) = (&xi[n..2 * n], &xi[2 * n..3 * n]);
+        let (phi0, a0) = (w.phi0(), self.params.lift_slope);
+        let (g, l1, l2) = (&xi[..n], &xi[n..2 * n], &xi[2 * n..3 * n]);
         for i in 0..n {
             let u = input.airspeed[i];
             let c = self.chord[i];
             let rate = 2.0 * u / c;
-            let alpha = scratch.effective_normal_velocity[i] / u;
+            let alpha = (input.normal_velocity[i] - downwash[i]) / u;
+            let cl =
+                a0 * (phi0 * alpha + w.psi[0] * w.eps[0] * l1[i] + w.psi[1] * w.eps[1] * l2[i]);
             dxi[n + i] = rate * (-w.eps[0] * l1[i] + alpha);
             dxi[2 * n + i] = rate * (-w.eps[1] * l2[i] + alpha);
-            dxi[i] = -(u / c) * scratch.gamma[i] + 0.5 * u * u * scratch.lift_coefficient[i];
+            dxi[i] = -(u / c) * g[i] + 0.5 * u * u * cl;
         }
+    }
+
+    /// M = D S⁻¹ [1/m], row-major n×n: the Prandtl downwash of a circulation distribution,
+    /// w_ind = M Γ.
+    pub fn downwash_matrix(&self) -> &[f64] {
+        &self.downwash_of_gamma
     }
 
     /// Circulatory and added-mass force of element `i` (DESIGN.md §5) for chordwise airspeed

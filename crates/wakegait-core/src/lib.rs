@@ -8,6 +8,7 @@
 //! | [`linkage`] | Kinetic Sculpture loop-closure solution (§4) |
 //! | [`kinematics`] | shape variables, output functions, point poses and velocities (§2, §4) |
 //! | [`aero`] | unsteady lifting line with Wagner's function in state space (§5) |
+//! | [`integrator`] | Rosenbrock-W time stepping of the lifting-line state (§5) |
 //! | [`biot_savart`] | straight-segment vortex kernels (§6) |
 //! | [`biot_savart_f32`] | single-precision direct kernel for free-wake sums (§6) |
 //! | [`treecode`] | fast summation of the kernels (§6) |
@@ -25,6 +26,7 @@ pub mod design;
 pub mod error;
 pub mod field;
 pub mod geometry;
+pub mod integrator;
 pub mod isosurface;
 pub mod kinematics;
 pub mod linkage;

@@ -5,9 +5,9 @@
 //! 1. free wake, when m − 1 is a multiple of k: induced velocity at every moving wake point
 //!    from the lattice at t_{m−1} (mirrored for a symmetric gait; per-segment cores with core
 //!    growth; reused from a snapshot taken at t_{m−1});
-//! 2. aerodynamic state ξ = (Γ, λ) advanced by classical RK4 in [`stable_substeps`] equal
-//!    sub-steps (kinematic inputs exact at t_{m−1}, t_{m−1} + Δt/2, t_m with one sub-step; from
-//!    the cubic through the exact kinematics at t_{m−1} + {0, ⅓, ⅔, 1} Δt with several);
+//! 2. aerodynamic state ξ = (Γ, λ) advanced by one step of the Rosenbrock-W scheme of
+//!    [`crate::integrator`] (order 3, not limited by the stiffness of the tip elements), with
+//!    the kinematic inputs exact at its four stage times;
 //! 3. loads at t_m (added mass uses dw_mid/dt from a centred difference of the analytic normal
 //!    velocity, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸ relative, far below the model error);
 //! 4. when m is a multiple of k: wake points moved to t_m (Adams–Bashforth 2 over k Δt for a
@@ -23,6 +23,7 @@ use crate::ParamError;
 use crate::aero::{AeroInput, AeroOutputs, AeroParams, LiftingLine, chordwise_airspeed};
 use crate::biot_savart::Segments;
 use crate::geometry::{BladeElements, Wing, WingParams};
+use crate::integrator::{RosenbrockW, STAGE_TIMES};
 use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, V3, WingState};
 use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
 
@@ -103,7 +104,9 @@ pub struct SimulationResult {
     pub elements: BladeElements,
     pub wing: Wing,
     pub time_step: f64,
-    /// RK4 sub-steps per output step chosen for stability (see [`stable_substeps`]).
+    /// Integrator steps per output step: always 1. The Rosenbrock-W scheme of
+    /// [`crate::integrator`] is stable at any Δt (the explicit RK4 it replaced needed sub-steps
+    /// growing like n²), so the output step is the integrator's step.
     pub substeps: usize,
     /// One record per step, including t = 0 (len steps + 1).
     pub records: Vec<StepRecord>,
@@ -164,7 +167,6 @@ pub fn simulate(
     let mut ws0 = kin.evaluate(0.0)?;
     let mut ws1 = WingState::default();
     let mut in0 = AeroInput::default();
-    let mut in_half = AeroInput::default();
     let mut in1 = AeroInput::default();
     fill_input(&ws0, &case.aero, &mut in0);
 
@@ -187,14 +189,9 @@ pub fn simulate(
         ));
     }
 
-    let substeps = stable_substeps(&kin, &ll, &case.aero, dt, steps, &mut scratch)?;
-    let h = dt / substeps as f64;
+    let mut integrator = RosenbrockW::new(&ll, dt);
     let mut ws_a = WingState::default();
-    let mut in_a = AeroInput::default();
-    let mut in_b = AeroInput::default();
-    let mut in_third = AeroInput::default();
-    let mut in_two_thirds = AeroInput::default();
-    let mut rk = Rk4Scratch::new(xi.len());
+    let mut in_stage = [AeroInput::default(), AeroInput::default()];
     let k = case.wake.shed_interval.max(1);
     let mut wake_velocity: Option<(Vec<V3>, usize)> = None;
     for step in 1..=steps {
@@ -228,31 +225,15 @@ pub fn simulate(
             wake_velocity = Some((u, first_free_row));
         }
 
-        // 2. RK4 on ξ, in `substeps` equal sub-steps of the output step. With one sub-step the
-        //    inputs come from the kinematics at t0, t0 + Δt/2, t1; with several, from the cubic
-        //    through the kinematics at t0, t0 + Δt/3, t0 + 2Δt/3, t1 (error O(Δt⁴), the order
-        //    of RK4), so a sub-step costs only right-hand sides.
+        // 2. ξ advanced by one Rosenbrock-W step (crate::integrator), with the kinematic
+        //    inputs exact at its stage times (t1's are the loads' inputs as well).
         kin.evaluate_into(t0 + dt, &mut ws1)?;
         fill_input(&ws1, &case.aero, &mut in1);
-        if substeps == 1 {
-            kin.evaluate_detail(t0 + 0.5 * dt, Detail::Elements, &mut ws_a)?;
-            fill_input(&ws_a, &case.aero, &mut in_half);
-            rk4_step(&ll, &mut xi, h, [&in0, &in_half, &in1], &mut rk);
-        } else {
-            kin.evaluate_detail(t0 + dt / 3.0, Detail::Elements, &mut ws_a)?;
-            fill_input(&ws_a, &case.aero, &mut in_third);
-            kin.evaluate_detail(t0 + 2.0 * dt / 3.0, Detail::Elements, &mut ws_a)?;
-            fill_input(&ws_a, &case.aero, &mut in_two_thirds);
-            let nodes = [&in0, &in_third, &in_two_thirds, &in1];
-            for sub in 0..substeps {
-                let tau = sub as f64 / substeps as f64;
-                let dtau = 1.0 / substeps as f64;
-                interpolate_input(nodes, tau, &mut in_a);
-                interpolate_input(nodes, tau + 0.5 * dtau, &mut in_half);
-                interpolate_input(nodes, tau + dtau, &mut in_b);
-                rk4_step(&ll, &mut xi, h, [&in_a, &in_half, &in_b], &mut rk);
-            }
+        for (s, inp) in in_stage.iter_mut().enumerate() {
+            kin.evaluate_detail(t0 + STAGE_TIMES[s + 1] * dt, Detail::Elements, &mut ws_a)?;
+            fill_input(&ws_a, &case.aero, inp);
         }
+        integrator.step(&ll, &mut xi, [&in0, &in_stage[0], &in_stage[1], &in1]);
         check_state(&xi, n, step, t0 + dt)?;
 
         // 3. Loads at t1.
@@ -299,92 +280,12 @@ pub fn simulate(
         elements,
         wing,
         time_step: dt,
-        substeps,
+        substeps: 1,
         records,
         snapshots,
         final_wing: ws0,
         final_wake: wake,
     })
-}
-
-/// RK4 stability limit used for the sub-step choice: |h λ| ≤ 2 (the stability region of RK4
-/// reaches 2.78 on the negative real axis and 2.83 on the imaginary axis).
-pub const RK4_STABILITY_LIMIT: f64 = 2.0;
-
-/// Largest allowed number of sub-steps per output step.
-pub const MAX_SUBSTEPS: usize = 4096;
-
-/// Number of RK4 sub-steps per output step that keeps the integration stable.
-///
-/// The ULLT state space is stiff: the Prandtl downwash feeds a tip element's circulation back on
-/// itself on the time scale Δs_tip/U, and cosine spacing makes the tip elements very narrow
-/// (Δs_tip ≈ L π²/(4n²)); the Fourier modes k ≈ n give rates ≈ ½ a0 Φ(0) U n²/(2L). The
-/// system is linear in ξ, `dξ/dt = A(U) ξ + B w`, so its spectral radius ρ is estimated by power
-/// iteration on A (the derivative with w = 0) at the largest airspeed each element sees over the
-/// run (a scan of the kinematics at every output step), with a 25 % safety margin. The sub-step
-/// is then h = Δt/m with m = ⌈1.25 ρ Δt / 2⌉.
-pub fn stable_substeps(
-    kin: &Kinematics,
-    ll: &LiftingLine,
-    aero: &AeroParams,
-    dt: f64,
-    steps: usize,
-    scratch: &mut AeroOutputs,
-) -> Result<usize, NumericalError> {
-    let n = ll.n;
-    let mut u_max = vec![aero.min_airspeed; n];
-    let mut ws = WingState::default();
-    let mut input = AeroInput::default();
-    let samples = steps.clamp(1, 400);
-    for k in 0..=samples {
-        let t = dt * steps as f64 * k as f64 / samples as f64;
-        kin.evaluate_detail(t, Detail::Elements, &mut ws)?;
-        fill_input(&ws, aero, &mut input);
-        for (m, u) in u_max.iter_mut().zip(&input.airspeed) {
-            *m = m.max(*u);
-        }
-    }
-    let input = AeroInput {
-        airspeed: u_max,
-        normal_velocity: vec![0.0; n],
-    };
-    // Power iteration: ρ ≈ geometric mean growth of ‖A^k x‖ over the last iterations.
-    let len = ll.state_len();
-    let mut x: Vec<f64> = (0..len)
-        .map(|i| 1.0 + 0.37 * ((i * 7919) % 13) as f64)
-        .collect();
-    let mut y = vec![0.0; len];
-    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
-    let nx = norm(&x);
-    x.iter_mut().for_each(|v| *v /= nx);
-    let (iterations, averaged) = (80, 40);
-    let mut log_growth = 0.0;
-    for it in 0..iterations {
-        ll.derivative(&x, &input, scratch, &mut y);
-        let g = norm(&y);
-        if !(g > 0.0 && g.is_finite()) {
-            return Ok(1);
-        }
-        if it >= iterations - averaged {
-            log_growth += g.ln();
-        }
-        for (a, b) in x.iter_mut().zip(&y) {
-            *a = b / g;
-        }
-    }
-    let rho = (log_growth / averaged as f64).exp();
-    let m = (1.25 * rho * dt / RK4_STABILITY_LIMIT).ceil().max(1.0);
-    if m > MAX_SUBSTEPS as f64 {
-        return Err(NumericalError::Exploded {
-            quantity: "RK4 sub-steps needed for stability",
-            step: 0,
-            time: 0.0,
-            element: 0,
-            value: m,
-            limit: MAX_SUBSTEPS as f64,
-        });
-    }
-    Ok(m as usize)
 }
 
 /// Any failure of [`simulate`].
@@ -394,62 +295,6 @@ pub enum SimError {
     Param(#[from] ParamError),
     #[error(transparent)]
     Numerical(#[from] NumericalError),
-}
-
-/// Work space of [`rk4_step`].
-struct Rk4Scratch {
-    k: [Vec<f64>; 4],
-    tmp: Vec<f64>,
-    out: AeroOutputs,
-}
-
-impl Rk4Scratch {
-    fn new(n: usize) -> Self {
-        Self {
-            k: std::array::from_fn(|_| vec![0.0; n]),
-            tmp: vec![0.0; n],
-            out: AeroOutputs::default(),
-        }
-    }
-}
-
-/// One classical RK4 step of length `h` with inputs at the start, middle and end.
-fn rk4_step(ll: &LiftingLine, xi: &mut [f64], h: f64, input: [&AeroInput; 3], s: &mut Rk4Scratch) {
-    let [k1, k2, k3, k4] = &mut s.k;
-    ll.derivative(xi, input[0], &mut s.out, k1);
-    axpy(xi, 0.5 * h, k1, &mut s.tmp);
-    ll.derivative(&s.tmp, input[1], &mut s.out, k2);
-    axpy(xi, 0.5 * h, k2, &mut s.tmp);
-    ll.derivative(&s.tmp, input[1], &mut s.out, k3);
-    axpy(xi, h, k3, &mut s.tmp);
-    ll.derivative(&s.tmp, input[2], &mut s.out, k4);
-    for i in 0..xi.len() {
-        xi[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
-}
-
-/// Cubic Lagrange interpolation of the inputs given at τ = 0, 1/3, 2/3, 1 of a step.
-fn interpolate_input(nodes: [&AeroInput; 4], tau: f64, out: &mut AeroInput) {
-    let (a, b, c) = (tau - 1.0 / 3.0, tau - 2.0 / 3.0, tau - 1.0);
-    let w = [
-        a * b * c / (-2.0 / 9.0),
-        tau * b * c / (2.0 / 27.0),
-        tau * a * c / (-2.0 / 27.0),
-        tau * a * b / (2.0 / 9.0),
-    ];
-    let n = nodes[0].airspeed.len();
-    out.airspeed.resize(n, 0.0);
-    out.normal_velocity.resize(n, 0.0);
-    for i in 0..n {
-        out.airspeed[i] = (0..4).map(|k| w[k] * nodes[k].airspeed[i]).sum::<f64>();
-        out.normal_velocity[i] = (0..4).map(|k| w[k] * nodes[k].normal_velocity[i]).sum();
-    }
-}
-
-fn axpy(x: &[f64], a: f64, y: &[f64], out: &mut [f64]) {
-    for i in 0..x.len() {
-        out[i] = x[i] + a * y[i];
-    }
 }
 
 fn fill_input(ws: &WingState, aero: &AeroParams, input: &mut AeroInput) {

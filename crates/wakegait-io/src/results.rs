@@ -108,7 +108,7 @@ pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Valu
         "steps_per_cycle": case.steps_per_cycle,
         "cycles": case.cycles(),
         "time_step_s": r.time_step,
-        "rk4_substeps": r.substeps,
+        "ullt_integrator": wakegait_core::integrator::SCHEME,
         "morphing": case.morphing_name,
         "planform": planform,
         "proximal_chord_m": c_p,
