@@ -3,7 +3,7 @@
 //!
 //! Rows: Biot–Savart kernel throughput (1 thread and all threads, Lamb–Oseen, f64 and f32), treecode
 //! against direct summation on a flapping-wake sheet at growing size (time, speed-up, error),
-//! one gait cycle of the ULLT without wake at 20/40/80 elements, the free-wake rigid flapping case
+//! one gait cycle of the ULLT without wake at 20/40/80/160 elements, the free-wake rigid flapping case
 //! (`examples/rigid-flapping.toml`), the free-wake paper case (all points; mirror symmetry; a
 //! row every 2 steps; frozen old wake) and one design-sized evaluation with a prescribed wake.
 
@@ -55,17 +55,17 @@ fn paper_case_with(
     )
 }
 
-fn time_case(text: &str, reps: usize) -> Result<(f64, usize), Failure> {
+fn time_case(text: &str, reps: usize) -> Result<f64, Failure> {
     let case = case_from(text)?;
-    let mut substeps = 0;
     let mut err = None;
-    let t = best_of(reps, || match simulate(&case.params, &mut |_| {}) {
-        Ok(r) => substeps = r.substeps,
-        Err(e) => err = Some(e.to_string()),
+    let t = best_of(reps, || {
+        if let Err(e) = simulate(&case.params, &mut |_| {}) {
+            err = Some(e.to_string());
+        }
     });
     match err {
         Some(e) => Err(Failure::Run(e)),
-        None => Ok((t, substeps)),
+        None => Ok(t),
     }
 }
 
@@ -157,11 +157,12 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
     }
 
     // One gait cycle without wake.
+    // Rosenbrock-W (crate::integrator): one step per output step, O(n²) per stage.
     for elements in [20, 40, 80, 160] {
-        let (t, sub) = time_case(&paper_case(elements, 100, 1, "off"), reps)?;
+        let t = time_case(&paper_case(elements, 100, 1, "off"), reps)?;
         row(
-            "one gait cycle, no wake (ULLT + Wagner, RK4)",
-            &format!("{elements} elements, 100 steps ({sub} sub-steps)"),
+            "one gait cycle, no wake (ULLT + Wagner, Rosenbrock-W ROS34PW2)",
+            &format!("{elements} elements, 100 steps"),
             format!("{:.2} ms", t * 1e3),
         );
     }
@@ -172,14 +173,14 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
             RIGID_FLAPPING.replace("precision = \"f32\"", "precision = \"f64\""),
         ),
     ] {
-        let (t, _) = time_case(&text, reps)?;
+        let t = time_case(&text, reps)?;
         row(
             &format!("free-wake rigid flapping case (examples/rigid-flapping.toml), {label}"),
             "20 elements, 30 steps/cycle, 3 cycles",
             format!("{:.1} ms", t * 1e3),
         );
     }
-    let (t, _) = time_case(&paper_case(40, 100, 3, "prescribed"), reps)?;
+    let t = time_case(&paper_case(40, 100, 3, "prescribed"), reps)?;
     row(
         "design evaluation, prescribed wake (paper case)",
         "40 elements, 100 steps/cycle, 3 cycles",
@@ -188,7 +189,7 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
     // One free-wake cycle from rest, a row every step and every 2 steps (mirror, f32).
     for k in [1, 2] {
         let extra = format!("shed_every_steps = {k}\nprecision = \"f32\"\n");
-        let (t, _) = time_case(&paper_case_with(40, 100, 1, "free", &extra), 1)?;
+        let t = time_case(&paper_case_with(40, 100, 1, "free", &extra), 1)?;
         row(
             &format!("one free-wake cycle of the paper case, a row every {k} step(s), f32 sums"),
             "40 elements, 100 steps/cycle, 1 cycle",
@@ -212,7 +213,7 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
             "shed_every_steps = 2\nprecision = \"f32\"\nmax_age_cycles = 1.0\n",
         ),
     ] {
-        let (t, _) = time_case(&paper_case_with(40, 100, cycles, "free", extra), 1)?;
+        let t = time_case(&paper_case_with(40, 100, cycles, "free", extra), 1)?;
         row(
             &format!("free-wake paper case, {label}"),
             &format!("40 elements, 100 steps/cycle, {cycles} cycles"),

@@ -135,16 +135,7 @@ pub struct AeroOutputs {
     pub lift_coefficient: Vec<f64>,
 }
 
-fn matvec(m: &[f64], x: &[f64], out: &mut [f64]) {
-    let n = x.len();
-    for (i, o) in out.iter_mut().enumerate() {
-        *o = m[i * n..(i + 1) * n]
-            .iter()
-            .zip(x)
-            .map(|(a, b)| a * b)
-            .sum();
-    }
-}
+use crate::integrator::matvec;
 
 impl LiftingLine {
     pub fn new(elements: &BladeElements, params: AeroParams) -> Self {

@@ -35,7 +35,7 @@
 //!   reduced once per run to Hessenberg form G = Q H Qᵀ (Q orthogonal), so
 //!   I + hγuG = Q (I + hγuH) Qᵀ and each step factors the Hessenberg matrix I + hγuH in
 //!   O(n²) (LU with partial pivoting of a Hessenberg matrix); each stage then costs Qᵀ r, two
-//!   triangular sweeps, Q x and (MQ) x: four n² products.
+//!   triangular sweeps, Q x and M k_Γ: 3.5 n² multiply-adds.
 //! - J̃_λΓ = −diag(2/c) M and J̃_λλ = −diag(2 U_i ε_k/c_i) exactly (U_i at t_n); J̃_Γλ = 0 (the
 //!   non-stiff lift of the lag states, rate ~U/c), which makes W block-lower-triangular.
 //!
@@ -107,31 +107,96 @@ const B: [f64; 4] = [
     4.358_665_215_084_590e-1,
 ];
 
-/// Dot product with eight independent partial sums (vectorizes; fixed order, so the result
-/// does not depend on the machine's thread count).
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+/// Dot product with sixteen independent partial sums, combined in a fixed tree: the same
+/// operations in the same order on every CPU (no fused multiply-add), so the run-time choice
+/// of instruction set below changes the speed, never the bits; no threads.
+#[inline(always)]
+fn dot_body(a: &[f64], b: &[f64]) -> f64 {
+    const L: usize = 16;
+    let mut acc = [0.0; L];
+    let (ca, cb) = (a.chunks_exact(L), b.chunks_exact(L));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
-        for l in 0..8 {
+        for l in 0..L {
             acc[l] += x[l] * y[l];
         }
     }
-    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    let mut width = L / 2;
+    while width > 0 {
+        for l in 0..width {
+            acc[l] += acc[l + width];
+        }
+        width /= 2;
+    }
+    let mut s = acc[0];
     for (x, y) in ra.iter().zip(rb) {
         s += x * y;
     }
     s
 }
 
-/// out = m x for a row-major n×n matrix m.
-fn matvec(m: &[f64], x: &[f64], out: &mut [f64]) {
+#[inline(always)]
+fn matvec_body(m: &[f64], x: &[f64], out: &mut [f64]) {
     let n = x.len();
     for (i, o) in out.iter_mut().enumerate() {
-        *o = dot(&m[i * n..(i + 1) * n], x);
+        *o = dot_body(&m[i * n..(i + 1) * n], x);
     }
+}
+
+#[inline(always)]
+fn back_substitution_body(lu: &[f64], x: &mut [f64]) {
+    let n = x.len();
+    for i in (0..n).rev() {
+        let row = &lu[i * n..(i + 1) * n];
+        let s = dot_body(&row[i + 1..], &x[i + 1..]);
+        x[i] = (x[i] - s) / row[i];
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! The same bodies compiled for AVX2 (4 f64 lanes), called only after run-time detection.
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn matvec(m: &[f64], x: &[f64], out: &mut [f64]) {
+        super::matvec_body(m, x, out)
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn back_substitution(lu: &[f64], x: &mut [f64]) {
+        super::back_substitution_body(lu, x)
+    }
+}
+
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// out = m x for a row-major n×n matrix m (also the lifting line's mat-vec).
+pub(crate) fn matvec(m: &[f64], x: &[f64], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is available (checked at run time).
+        return unsafe { avx2::matvec(m, x, out) };
+    }
+    matvec_body(m, x, out)
+}
+
+/// Solves U x = b in place for the upper-triangular part U of a row-major n×n matrix.
+fn back_substitution(lu: &[f64], x: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is available (checked at run time).
+        return unsafe { avx2::back_substitution(lu, x) };
+    }
+    back_substitution_body(lu, x)
 }
 
 /// The integrator for one set of blade elements and one step length: fixed matrices
@@ -144,8 +209,6 @@ pub struct RosenbrockW {
     /// Qᵀ and Q, row-major n×n (G = Q H Qᵀ).
     qt: Vec<f64>,
     q: Vec<f64>,
-    /// M Q [1/m], row-major n×n.
-    mq: Vec<f64>,
     /// M [1/m], row-major n×n.
     m: Vec<f64>,
     /// Upper Hessenberg H [1/m], row-major n×n.
@@ -192,8 +255,6 @@ impl RosenbrockW {
         });
         let (qm, hm) = g.hessenberg().unpack();
         let row_major = |a: &DMatrix<f64>| (0..n * n).map(|k| a[(k / n, k % n)]).collect();
-        let mm = DMatrix::from_fn(n, n, |i, j| m[i * n + j]);
-        let mq = &mm * &qm;
         let work = Work {
             lu: vec![0.0; n * n],
             multiplier: vec![0.0; n],
@@ -214,7 +275,6 @@ impl RosenbrockW {
             h,
             qt: row_major(&qm.transpose()),
             q: row_major(&qm),
-            mq: row_major(&mq),
             m,
             hess: row_major(&hm),
             inv_chord,
@@ -283,7 +343,7 @@ impl RosenbrockW {
             self.solve_factored(&w.lu, &w.multiplier, &w.swapped, &mut w.x);
             let (k, mk) = (&mut w.k[s], &mut w.mk[s]);
             matvec(&self.q, &w.x, &mut k[..n]);
-            matvec(&self.mq, &w.x, mk);
+            matvec(&self.m, &k[..n], mk);
             for i in 0..n {
                 let c_inv = self.inv_chord[i];
                 for l in 0..2 {
@@ -344,11 +404,7 @@ impl RosenbrockW {
             }
             x[c + 1] -= multiplier[c] * x[c];
         }
-        for i in (0..n).rev() {
-            let row = &lu[i * n..(i + 1) * n];
-            let s = dot(&row[i + 1..], &x[i + 1..]);
-            x[i] = (x[i] - s) / row[i];
-        }
+        back_substitution(lu, x);
     }
 }
 

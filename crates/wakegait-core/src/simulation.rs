@@ -376,8 +376,8 @@ fn check_circulation(
     time: f64,
 ) -> Result<(), NumericalError> {
     let u_max = input.airspeed.iter().fold(0.0_f64, |a, &b| a.max(b));
+    let limit = 100.0 * u_max * ll.chord.iter().fold(0.0_f64, |a, &b| a.max(b));
     for (i, g) in gamma.iter().enumerate() {
-        let limit = 100.0 * u_max * ll.chord.iter().fold(0.0_f64, |a, &b| a.max(b));
         if !g.is_finite() {
             return Err(NumericalError::NonFinite {
                 quantity: "circulation",
