@@ -27,7 +27,30 @@
 //!   replaced by the one that produces C_L quasi-steadily, DESIGN.md §5, Izraelevitz et al. 2017),
 //!   acting at the quarter chord;
 //! - added mass (switchable) `ρ (π c_i²/4) (dw_mid/dt) Δs_i` along n at mid-chord, where
-//!   `w_mid = V_rel(mid-chord)·n`; dw_mid/dt is supplied by the caller.
+//!   `w_mid = V_rel(mid-chord)·n`; dw_mid/dt is supplied by the caller;
+//! - non-circulatory pitching couple (with the added mass), see below;
+//! - profile drag (optional, C_d0 = `profile_drag`, default 0) `½ ρ U_i² c_i C_d0 Δs_i` along the
+//!   in-plane relative wind at the quarter chord, `V_rel − (V_rel·e_s) e_s` (the velocity whose
+//!   magnitude is U_i), acting at the quarter chord: a steady wing's drag rises by C_d0 q S.
+//!
+//! **Non-circulatory pitching couple.** Theodorsen (1935, NACA Report 496) for a flat plate of
+//! semichord b pitching (α) and plunging (h, down positive) about an axis a·b behind mid-chord:
+//!
+//! ```text
+//! L   = π ρ b² (ḧ + U α̇ − b a α̈) + 2π ρ U b C(k) Q,       Q = U α + ḣ + b (½ − a) α̇
+//! M_a = π ρ b² (b a ḧ − U b (½ − a) α̇ − b² (⅛ + a²) α̈) + 2π ρ U b² (a + ½) C(k) Q
+//! ```
+//!
+//! (M_a nose-up about the axis.) The model's circulatory lift (Jones' C(k) through the Wagner
+//! states, input Q = w at ¾ chord) acts at the quarter chord, (a + ½) b ahead of the axis: the
+//! last term. Its added-mass force πρb² dw_mid/dt at mid-chord (w_mid = U α + ḣ − a b α̇) is the
+//! first lift term and, with its arm a b, gives π ρ b³ (a ḧ + a U α̇ − a² b α̈) of the moment.
+//! What remains of Theodorsen's non-circulatory moment is a couple independent of the axis:
+//! `C = −(π/2) ρ U b³ α̇ − (π/8) ρ b⁴ α̈` (the apparent rotational inertia πρb⁴/8 and the
+//! U α̇ damping term). Per element it is written with the chordwise gradient of the normal
+//! velocity, g = 2 (w_¾ − w_mid) (= b α̇ for a rigid section: w grows by α̇ per metre aft):
+//! `C_i = −(π ρ b_i²/2) (U_i g_i + ¼ b_i ġ_i) Δs_i`, b_i = c_i/2, as a moment about −e_s
+//! (nose-up, e_c × n = −e_s). It adds no force, so the lift is unchanged.
 //!
 //! Sign convention: Γ > 0 produces lift along `e_s × V_eff` (up for a level wing flying +x);
 //! the corresponding bound vortex points along −e_s.
@@ -75,8 +98,10 @@ pub struct AeroParams {
     /// Sectional lift slope a0 [1/rad], thin airfoil 2π.
     pub lift_slope: f64,
     pub wagner: WagnerCoefficients,
-    /// Include the added-mass normal force.
+    /// Include the non-circulatory loads: the added-mass normal force and pitching couple.
     pub added_mass: bool,
+    /// Profile drag coefficient C_d0 (≥ 0; 0 = inviscid).
+    pub profile_drag: f64,
     /// Lower bound on U_i [m/s] (a wing section moving edgewise at zero airspeed).
     pub min_airspeed: f64,
 }
@@ -88,6 +113,7 @@ impl Default for AeroParams {
             lift_slope: 2.0 * PI,
             wagner: WagnerCoefficients::default(),
             added_mass: true,
+            profile_drag: 0.0,
             min_airspeed: 0.05,
         }
     }
@@ -290,6 +316,48 @@ impl LiftingLine {
             circulatory,
             added_mass,
         }
+    }
+}
+
+impl LiftingLine {
+    /// Non-circulatory pitching couple of element `i` [N·m] (module documentation) for the
+    /// chordwise airspeed U_i, the normal-velocity gradient g_i = 2 (w_¾ − w_mid) [m/s] and its
+    /// rate ġ_i [m/s²]; zero without added mass.
+    pub fn element_couple(
+        &self,
+        i: usize,
+        airspeed: f64,
+        gradient: f64,
+        gradient_rate: f64,
+        e_span: &V3,
+    ) -> V3 {
+        if !self.params.added_mass {
+            return V3::zeros();
+        }
+        let b = 0.5 * self.chord[i];
+        let nose_up = -0.5
+            * PI
+            * self.params.density
+            * b
+            * b
+            * (airspeed * gradient + 0.25 * b * gradient_rate)
+            * self.ds[i];
+        -e_span * nose_up
+    }
+
+    /// Profile drag of element `i` \[N\] along the in-plane relative wind at the quarter chord
+    /// (module documentation), acting at the quarter chord; zero when C_d0 = 0.
+    pub fn element_profile_drag(&self, i: usize, vrel_quarter_chord: &V3, e_span: &V3) -> V3 {
+        let cd0 = self.params.profile_drag;
+        if cd0 == 0.0 {
+            return V3::zeros();
+        }
+        let inplane = vrel_quarter_chord - e_span * vrel_quarter_chord.dot(e_span);
+        let u = inplane.norm();
+        if u == 0.0 {
+            return V3::zeros();
+        }
+        inplane * (0.5 * self.params.density * u * self.chord[i] * cd0 * self.ds[i])
     }
 }
 

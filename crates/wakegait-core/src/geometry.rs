@@ -29,6 +29,16 @@
 //! the left wing. Element `i` has its collocation station at the arc-length midpoint
 //! `s_i = (s_i + s_{i+1})/2`, its chord `c_i = c(|s_i|)`, width `Δs_i = s_{i+1} − s_i`, and
 //! `θ_i = arccos(−2 s_i / L) ∈ (0, π)`. Body gap `r_s = 0` (the paper case).
+//!
+//! **Pitch (feathering) axis** ([`PitchAxis`]): the feathering rotation α_f turns each segment
+//! about a straight spanwise line `x = x_a` of the flat planform (parallel to the segment's
+//! spanwise axis; see [`crate::kinematics`]). [`PitchAxis::SegmentAxis`] (default) is `x_a = 0`:
+//! the leading-edge spar of the rectangular wing and of the armwing's proximal segment (the
+//! swept hand wing's leading edge lies behind it), the quarter-chord line of the elliptic wing.
+//! [`PitchAxis::ChordFraction`]`(f)` puts it at the fraction `f` of the **root** chord behind
+//! the root leading edge, `x_a = x_le(0) − f c(0)`: on a straight rectangular wing that is `f`
+//! of every chord (f = 0 leading edge, ¼ quarter chord, ½ mid-chord); on a tapered or swept wing
+//! the line is straight, so it sits at other fractions of the outboard chords.
 
 use std::f64::consts::PI;
 
@@ -49,6 +59,18 @@ pub enum Planform {
     Elliptic,
 }
 
+/// Where the feathering axis lies (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum PitchAxis {
+    /// The flat-segment spanwise axis x = 0 (leading edge of the rectangular wing and the
+    /// armwing's proximal segment, quarter chord of the elliptic wing).
+    #[default]
+    SegmentAxis,
+    /// At this fraction of the root chord behind the root leading edge (0 ≤ f ≤ 1), a straight
+    /// line parallel to the span.
+    ChordFraction(f64),
+}
+
 /// Parameters of the wing pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WingParams {
@@ -59,6 +81,8 @@ pub struct WingParams {
     /// Proximal (shoulder-to-wrist) span `l_p` \[m\], 0 < l_p < b/2.
     pub proximal_span: f64,
     pub planform: Planform,
+    /// Feathering axis (default: the flat-segment axis x = 0).
+    pub pitch_axis: PitchAxis,
 }
 
 impl Default for WingParams {
@@ -69,6 +93,7 @@ impl Default for WingParams {
             mean_chord: 0.15,
             proximal_span: 0.05,
             planform: Planform::Rectangular,
+            pitch_axis: PitchAxis::SegmentAxis,
         }
     }
 }
@@ -131,8 +156,12 @@ impl Wing {
             mean_chord,
             proximal_span,
             planform,
+            pitch_axis,
         } = params;
         ParamError::check_positive("wing.span", span)?;
+        if let PitchAxis::ChordFraction(f) = pitch_axis {
+            ParamError::check_range("wing.pitch_axis", f, 0.0, 1.0)?;
+        }
         ParamError::check_positive("wing.mean_chord", mean_chord)?;
         let semi_span = 0.5 * span;
         if !(proximal_span > 0.0 && proximal_span < semi_span) {
@@ -181,6 +210,15 @@ impl Wing {
             proximal_chord,
             tip_chord,
         })
+    }
+
+    /// Chordwise position x_a of the feathering axis in flat-segment coordinates \[m\]
+    /// (positive forward; see [`PitchAxis`]).
+    pub fn pitch_axis_x(&self) -> f64 {
+        match self.params.pitch_axis {
+            PitchAxis::SegmentAxis => 0.0,
+            PitchAxis::ChordFraction(f) => self.section(0.0, Side::Left).x_at(f),
+        }
     }
 
     /// The section at span coordinate `r ∈ [0, l]` of the wing on `side`.

@@ -420,6 +420,7 @@ mod tests {
             mean_chord: 0.15,
             proximal_span: 0.05,
             planform: Planform::Rectangular,
+            pitch_axis: Default::default(),
         })
         .unwrap();
         let e = BladeElements::new(&wing, n).unwrap();

@@ -12,6 +12,13 @@
 //! - proximal: `r_B = R_p q`, `R_p = R_x(θ5) R_y(−α_f)`;
 //! - distal: `r_B = W + R_d q`, `R_d = R_x(θ6) R_z(ψ) R_y(−α_f)`, wrist `W = R_x(θ5)(0, l_p, 0)`.
 //!
+//! **Pitch axis.** The feathering turns each segment about the spanwise line x = x_a of the flat
+//! planform ([`crate::geometry::PitchAxis`]; x_a = 0 by default), i.e. q is replaced by
+//! `a + R_y(−α_f)(q − a)` with a = (x_a, 0, 0) before the segment rotation without feathering.
+//! Since R_p and R_d already contain R_y(−α_f), this is `R q'` with the local shift
+//! `q' = q − a + R_y(α_f) a` (and `q̇' = α̇_f ∂R_y(α_f)/∂α_f a` in the velocity): the axis
+//! points stay on the unfeathered segment axis line whatever α_f.
+//!
 //! The right wing is the mirror image `M = diag(1, −1, 1)` of a left wing driven by the right
 //! wing's own shape variables, so asymmetric gaits are represented (nothing assumes symmetry).
 //! Velocities are analytic: `Ṙ` by the product rule from the shape-variable rates (Fourier
@@ -381,6 +388,8 @@ fn rot_z(a: f64) -> (Matrix3<f64>, Matrix3<f64>) {
 
 /// Segment rotations and wrist of one (left-frame) wing.
 struct WingPose {
+    /// Feathering angle α_f and rate, and the pitch-axis position x_a \[m\] (flat segment).
+    feather: (f64, f64, f64),
     rp: Matrix3<f64>,
     rp_dot: Matrix3<f64>,
     rd: Matrix3<f64>,
@@ -402,6 +411,7 @@ impl WingPose {
             - rx6 * rz * dry * q.pitch_rate;
         let axis = V3::new(0.0, proximal_span, 0.0);
         Self {
+            feather: (q.pitch, q.pitch_rate, 0.0),
             wrist: rp * axis,
             wrist_dot: rp_dot * axis,
             rp,
@@ -411,18 +421,39 @@ impl WingPose {
         }
     }
 
+    /// Feathering about the spanwise line x = `x_a` of the flat segment instead of x = 0.
+    fn with_pitch_axis(mut self, x_a: f64) -> Self {
+        self.feather.2 = x_a;
+        self
+    }
+
+    /// The flat-segment point q shifted so that the feathering in R turns it about the pitch
+    /// axis: q' = q − a + R_y(α_f) a, and q̇' (module documentation).
+    fn about_pitch_axis(&self, q: V3) -> (V3, V3) {
+        let (pitch, rate, x_a) = self.feather;
+        if x_a == 0.0 {
+            return (q, V3::zeros());
+        }
+        let (s, c) = pitch.sin_cos();
+        // R_y(α) a = x_a (cos α, 0, −sin α).
+        let shift = V3::new(x_a * (c - 1.0), 0.0, -x_a * s);
+        (q + shift, V3::new(-x_a * s, 0.0, -x_a * c) * rate)
+    }
+
     /// Body-frame position and velocity of a flat-segment point, plus the segment rotation.
     fn point(&self, sec: &Section, fraction: f64, proximal_span: f64) -> (V3, V3, &Matrix3<f64>) {
         match sec.segment {
             Segment::Proximal => {
                 let q = V3::new(sec.x_at(fraction), sec.r, 0.0);
-                (self.rp * q, self.rp_dot * q, &self.rp)
+                let (q, q_dot) = self.about_pitch_axis(q);
+                (self.rp * q, self.rp_dot * q + self.rp * q_dot, &self.rp)
             }
             Segment::Distal => {
                 let q = V3::new(sec.x_at(fraction), sec.r - proximal_span, 0.0);
+                let (q, q_dot) = self.about_pitch_axis(q);
                 (
                     self.wrist + self.rd * q,
-                    self.wrist_dot + self.rd_dot * q,
+                    self.wrist_dot + self.rd_dot * q + self.rd * q_dot,
                     &self.rd,
                 )
             }
@@ -471,8 +502,9 @@ impl Kinematics {
         let left = self.gait.left.shape(phase, omega)?;
         let right = self.gait.right.shape(phase, omega)?;
         let lp = self.wing.params.proximal_span;
-        let pose_l = WingPose::new(&left, lp);
-        let pose_r = WingPose::new(&right, lp);
+        let x_a = self.wing.pitch_axis_x();
+        let pose_l = WingPose::new(&left, lp).with_pitch_axis(x_a);
+        let pose_r = WingPose::new(&right, lp).with_pitch_axis(x_a);
         let (rb, _) = rot_y(-self.body.pitch);
         let u = self.body.speed;
         let a = self.body.heave_amplitude;

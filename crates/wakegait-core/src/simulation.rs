@@ -8,8 +8,9 @@
 //! 2. aerodynamic state ξ = (Γ, λ) advanced by one step of the Rosenbrock-W scheme of
 //!    [`crate::integrator`] (order 3, not limited by the stiffness of the tip elements), with
 //!    the kinematic inputs exact at its four stage times;
-//! 3. loads at t_m (added mass uses dw_mid/dt from a centred difference of the analytic normal
-//!    velocity, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸ relative, far below the model error);
+//! 3. loads at t_m (added mass and the pitching couple use dw_mid/dt and ġ from centred
+//!    differences of the analytic normal velocities, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸
+//!    relative, far below the model error; profile drag with C_d0 > 0);
 //! 4. when m is a multiple of k: wake points moved to t_m (Adams–Bashforth 2 over k Δt for a
 //!    free wake), then a new row is shed from the trailing edge at t_m with Γ(t_m).
 //!
@@ -409,35 +410,54 @@ fn record(
     input: &AeroInput,
     dt: f64,
 ) -> Result<StepRecord, NumericalError> {
-    // dw_mid/dt by a centred difference of the analytic mid-chord normal velocity.
-    let accel = if ll.params.added_mass {
+    // dw_mid/dt and the rate of the chordwise normal-velocity gradient g = 2 (w_¾ − w_mid) by
+    // centred differences of the analytic normal velocities (for the added-mass force and the
+    // non-circulatory couple, crate::aero).
+    let normal = |s: &WingState, i: usize| {
+        let w_mid = s.vrel_mid_chord[i].dot(&s.normal[i]);
+        (
+            w_mid,
+            2.0 * (s.vrel_three_quarter_chord[i].dot(&s.normal[i]) - w_mid),
+        )
+    };
+    let rates: Vec<(f64, f64)> = if ll.params.added_mass {
         let h = 1e-4 * dt;
         let (mut wp, mut wm) = (WingState::default(), WingState::default());
         kin.evaluate_detail(ws.t + h, Detail::Elements, &mut wp)?;
         kin.evaluate_detail(ws.t - h, Detail::Elements, &mut wm)?;
         (0..ll.n)
             .map(|i| {
-                (wp.vrel_mid_chord[i].dot(&wp.normal[i]) - wm.vrel_mid_chord[i].dot(&wm.normal[i]))
-                    / (2.0 * h)
+                let ((mp, gp), (mm, gm)) = (normal(&wp, i), normal(&wm, i));
+                ((mp - mm) / (2.0 * h), (gp - gm) / (2.0 * h))
             })
             .collect()
     } else {
-        vec![0.0; ll.n]
+        vec![(0.0, 0.0); ll.n]
     };
     let mut force = V3::zeros();
     let mut moment = V3::zeros();
     for i in 0..ll.n {
+        let (accel, gradient_rate) = rates[i];
         let f = ll.element_force(
             i,
             input.airspeed[i],
             out.lift_coefficient[i],
             &ws.vrel_quarter_chord[i],
             (&ws.e_chord[i], &ws.e_span[i], &ws.normal[i]),
-            accel[i],
+            accel,
         );
-        force += f.circulatory + f.added_mass;
-        moment += (ws.quarter_chord[i] - ws.body_position).cross(&f.circulatory)
-            + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass);
+        let drag = ll.element_profile_drag(i, &ws.vrel_quarter_chord[i], &ws.e_span[i]);
+        let couple = ll.element_couple(
+            i,
+            input.airspeed[i],
+            normal(ws, i).1,
+            gradient_rate,
+            &ws.e_span[i],
+        );
+        force += f.circulatory + f.added_mass + drag;
+        moment += (ws.quarter_chord[i] - ws.body_position).cross(&(f.circulatory + drag))
+            + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass)
+            + couple;
     }
     Ok(StepRecord {
         step,

@@ -38,6 +38,7 @@ fn case(elements: usize, steps_per_cycle: usize, cycles: usize, mode: WakeMode) 
                 proximal_chord: 0.15,
                 distal_sweep: 0.0,
             },
+            pitch_axis: Default::default(),
         },
         gait: GaitParams::symmetric(2.0, 0.0, Morphing::ThreeAxes(presets::three_axes())),
         body: BodyParams::default(),

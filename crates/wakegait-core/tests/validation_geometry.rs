@@ -16,6 +16,7 @@ fn armwing(c_p: f64, sweep_deg: f64) -> WingParams {
             proximal_chord: c_p,
             distal_sweep: sweep_deg.to_radians(),
         },
+        pitch_axis: Default::default(),
     }
 }
 

@@ -61,6 +61,7 @@ fn analytic_velocities_match_finite_differences_of_positions() {
             proximal_chord: 0.17,
             distal_sweep: 20f64.to_radians(),
         },
+        pitch_axis: Default::default(),
     })
     .unwrap();
     let elements = BladeElements::new(&wing, 12).unwrap();

@@ -570,6 +570,7 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         mean_chord,
         proximal_span,
         planform,
+        pitch_axis: Default::default(),
     };
     let checked_wing = Wing::new(wing).map_err(|e| ConfigError::from_param(ctx, e))?;
 

@@ -31,6 +31,7 @@ pub fn rigid_case(planform: Planform, span: f64, mean_chord: f64, alpha: f64) ->
             mean_chord,
             proximal_span: 0.25 * span,
             planform,
+            pitch_axis: Default::default(),
         },
         gait: GaitParams::symmetric(
             1.0,
@@ -74,6 +75,7 @@ pub fn paper_case(
             mean_chord: 0.15,
             proximal_span: 0.05,
             planform,
+            pitch_axis: Default::default(),
         },
         gait: GaitParams::symmetric(f, 0.0, morphing),
         body: BodyParams {
