@@ -12,7 +12,7 @@ use thiserror::Error;
 use wakegait_core::ParamError;
 use wakegait_core::aero::AeroParams;
 use wakegait_core::biot_savart::CoreModel;
-use wakegait_core::geometry::{BladeElements, Planform, Wing, WingParams};
+use wakegait_core::geometry::{BladeElements, PitchAxis, Planform, Wing, WingParams};
 use wakegait_core::kinematics::{
     BodyParams, FourierSeries, GaitParams, Morphing, ShapeFunctions, presets,
 };
@@ -122,6 +122,10 @@ pub struct RawWing {
     pub proximal_span: Option<f64>,
     pub proximal_chord: Option<f64>,
     pub distal_sweep_deg: Option<f64>,
+    /// Feathering axis: fraction of the root chord behind the root leading edge.
+    pub pitch_axis: Option<f64>,
+    /// Profile drag coefficient C_d0.
+    pub profile_drag: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -472,6 +476,34 @@ fn series(
     Ok(FourierSeries { mean, cos, sin })
 }
 
+/// Largest `flight.density` [kg/m³]: liquids too (water 998, water-tunnel experiments; glycerol
+/// mixtures up to ≈ 1260), with margin.
+pub const MAX_DENSITY: f64 = 2000.0;
+
+/// Largest `wing.profile_drag` C_d0 (a flat plate broadside is ≈ 2).
+pub const MAX_PROFILE_DRAG: f64 = 2.0;
+
+/// `wing.pitch_axis` (fraction of the root chord, 0 ≤ f ≤ 1; unset = the flat-segment axis
+/// x = 0: the leading-edge spar of the rectangular wing and the armwing, the quarter chord of
+/// the elliptic wing) and `wing.profile_drag` (C_d0, 0 ≤ C_d0 ≤ 2, default 0).
+fn validate_wing_aero(ctx: &str, wr: &RawWing) -> Result<(PitchAxis, f64), ConfigError> {
+    let pitch_axis = match wr.pitch_axis {
+        None => PitchAxis::SegmentAxis,
+        Some(f) => {
+            PitchAxis::ChordFraction(check_range(ctx, "wing.pitch_axis", f, 0.0, 1.0, false)?)
+        }
+    };
+    let profile_drag = check_range(
+        ctx,
+        "wing.profile_drag",
+        wr.profile_drag.unwrap_or(0.0),
+        0.0,
+        MAX_PROFILE_DRAG,
+        false,
+    )?;
+    Ok((pitch_axis, profile_drag))
+}
+
 fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
     let name = raw.name.clone().unwrap_or_else(|| "case".to_string());
     if name.is_empty()
@@ -501,7 +533,7 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         "flight.density",
         fl.density.unwrap_or(1.225),
         0.0,
-        10.0,
+        MAX_DENSITY,
         true,
     )?;
     let pitch = check_range(
@@ -565,12 +597,13 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
             .to_radians(),
         },
     };
+    let (pitch_axis, profile_drag) = validate_wing_aero(ctx, &wr)?;
     let wing = WingParams {
         span,
         mean_chord,
         proximal_span,
         planform,
-        pitch_axis: Default::default(),
+        pitch_axis,
     };
     let checked_wing = Wing::new(wing).map_err(|e| ConfigError::from_param(ctx, e))?;
 
@@ -790,6 +823,7 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
     };
     let aero = AeroParams {
         density,
+        profile_drag,
         added_mass: sr.added_mass.unwrap_or(true),
         min_airspeed: 0.05 * speed,
         ..AeroParams::default()
