@@ -3,11 +3,13 @@
 //! 1. Wagner (sudden start): rectangular wing, AR = 10⁴ (span 10 km, chord 1 m), α = 2°, U = 1
 //!    m/s, impulsive start from ξ = 0. Reference: R. T. Jones' Φ(s), s = 2Ut/c. Quantity: mid-span
 //!    C_L(t)/(a0 sin α). Tolerance 1e-3 absolute: the 3-D correction at mid-span is ≈ 2/AR = 2e-4
-//!    and RK4 at Δs = 0.04 semichords is accurate to < 1e-8.
+//!    and the order-3 Rosenbrock-W integration at Δs = 0.04 semichords changes C_L/(a0 sin α)
+//!    by 5e-9 when Δt is halved.
 //! 2. Theodorsen (harmonic heave, no added mass): same wing, h = h0 sin ωt, h0ω/U = 0.01.
 //!    Reference: Jones' C(k) = 1 − Σ ψ_j ik/(ik + ε_j), what the state space represents exactly,
 //!    tolerance 2e-3 relative in amplitude and 2e-3 rad in phase (3-D effects ≈ 2/AR, residual
-//!    Wagner transient e^{−0.0455·s} < 1e-5 after s ≥ 300, RK4 at 200 steps per period);
+//!    Wagner transient e^{−0.0455·s} < 1e-5 after s ≥ 300, the order-3 integration at 200
+//!    steps per period ≈ (2π/200)³ = 3e-5);
 //!    and the exact C(k) = H1⁽²⁾/(H1⁽²⁾ + i H0⁽²⁾) (Bessel functions from libm), tolerance 2.5 %
 //!    in magnitude (Jones' approximation error for k ≤ 2, DESIGN.md §10).
 //! 3. Steady elliptic wing at AR = 4, 6, 8, 12, α = 3°: C_L = 2π sin α/(1 + 2/AR) within 1e-4
