@@ -412,7 +412,7 @@ impl RosenbrockW {
 mod tests {
     use super::*;
     use crate::aero::AeroParams;
-    use crate::geometry::{BladeElements, Planform, Wing, WingParams};
+    use crate::geometry::{BladeElements, Mount, Planform, Wing, WingParams};
 
     fn lifting_line(n: usize) -> LiftingLine {
         let wing = Wing::new(WingParams {
@@ -420,6 +420,7 @@ mod tests {
             mean_chord: 0.15,
             proximal_span: 0.05,
             planform: Planform::Rectangular,
+            mount: Mount::CENTRE_LINE,
             pitch_axis: Default::default(),
         })
         .unwrap();
