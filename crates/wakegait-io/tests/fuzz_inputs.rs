@@ -165,7 +165,7 @@ fn mutate_toml(rng: &mut Rng, text: &str) -> String {
             continue;
         };
         match kind {
-            0 | 1 | 2 => {
+            0..=2 => {
                 holder.insert(key, random_value(rng));
             }
             3 => {
@@ -316,7 +316,7 @@ fn mutated_design_targets_never_panic() {
     let seed = seed_wake_points();
     assert!(parse_wake_points(&seed, "seed").is_ok());
     let n = inputs();
-    let mut rng = Rng(0x7A26_E7);
+    let mut rng = Rng(0x007A_26E7);
     let fields = [
         "",
         "nan",
