@@ -53,8 +53,12 @@
 //! The unit test `w_method_is_stable_and_accurate_at_large_stiffness` checks it against
 //! RK4 at 400 sub-steps per step at n = 160.
 //!
-//! **Accuracy.** Order 3 in Δt (the scheme's order as a W-method; `validation_convergence.rs`
-//! measures the ratio of successive differences under Δt halving on the flapping paper case).
+//! **Accuracy.** Order 3 in Δt (the scheme's order as a W-method), seen when the tip modes are
+//! resolved (`validation_convergence.rs`: ratio of successive Γ differences under Δt halving →
+//! 7.8–7.9 at 12 and 20 elements). With stiff tip modes (40–160 elements, 50–800 steps per
+//! cycle) the measured ratio is 5.3–6.8 (effective order 2.4–2.8: the order reduction of stiff
+//! problems with time-dependent data, Hairer & Wanner II §IV.15); the Δt error of Γ at 100
+//! steps per cycle is 4.5e-5 of max |Γ|.
 //! One step per output step: the output time step is the integrator's step.
 
 use nalgebra::DMatrix;
