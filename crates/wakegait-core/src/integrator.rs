@@ -12,9 +12,11 @@
 //!
 //! i.e. dξ/dt = J(t) ξ + b(t), linear with a time-varying Jacobian. Its stiff part is
 //! J_ΓΓ = −diag(U) G with the constant G = diag(1/c) + ½ a0 Φ(0) M: the narrow tip elements of
-//! the cosine spacing give G eigenvalues up to ≈ n²/(2L) (measured: 1.2·10³ 1/m at n = 40,
-//! 1.8·10⁴ at n = 160 for the paper wing; all real and positive), so explicit RK4 needed
-//! sub-steps growing like n² (the former `stable_substeps`).
+//! the cosine spacing give G eigenvalues up to ≈ n²/(2L) (computed while choosing the scheme,
+//! for a 0.34 m × 0.15 m rectangular wing with roots on the centre line: 1.2·10³ 1/m at
+//! n = 40, 1.8·10⁴ at n = 160, all real and positive), so the explicit RK4 used before needed
+//! sub-steps growing like n² (9 per output step at 40 elements and 100 steps per cycle, 131 at
+//! 160).
 //!
 //! **The scheme: ROS34PW2** (Rang & Angermann 2005, BIT 45:761, Table 4.2; the default
 //! Rosenbrock-W scheme of PETSc's TSROSW), 4 stages, stiffly accurate, L-stable with the exact
@@ -35,7 +37,8 @@
 //!   reduced once per run to Hessenberg form G = Q H Qᵀ (Q orthogonal), so
 //!   I + hγuG = Q (I + hγuH) Qᵀ and each step factors the Hessenberg matrix I + hγuH in
 //!   O(n²) (LU with partial pivoting of a Hessenberg matrix); each stage then costs Qᵀ r, two
-//!   triangular sweeps, Q x and M k_Γ: 3.5 n² multiply-adds.
+//!   triangular sweeps, Q x and M k_Γ: 3.5 n² multiply-adds (M Γ_n is carried over from the
+//!   previous step through the same linear combination, recomputed every 32 steps).
 //! - J̃_λΓ = −diag(2/c) M and J̃_λλ = −diag(2 U_i ε_k/c_i) exactly (U_i at t_n); J̃_Γλ = 0 (the
 //!   non-stiff lift of the lag states, rate ~U/c), which makes W block-lower-triangular.
 //!
@@ -47,7 +50,7 @@
 //! G⁻¹ diag(U/u) G): for ROS34PW2 |p(r)| < 1 for 0 < r ≤ 1.7 (p(1) = 0, p(0.6) = −0.68,
 //! p(0.05) = 0.66; it reaches −1 only near r ≈ 1.75), and the scalar amplification |R(rw, w)|
 //! stays ≤ 1 for all hλ̄ = w ≤ 0 and r ∈ [0, 1.7]. Choosing u as the largest airspeed keeps
-//! r ≤ 1. The 3n × 3n step matrix of the paper wing (h = 5 ms, n = 40 and 160, airspeed
+//! r ≤ 1. The 3n × 3n step matrix of that wing (h = 5 ms, n = 40 and 160, airspeed
 //! profiles rising 1 → 2.6 m/s towards the tips or the root) has spectral radius 0.996, equal
 //! to that of the exact flow e^{hJ} to 3·10⁻⁷ (checked numerically while choosing the scheme).
 //! The unit test `w_method_is_stable_and_accurate_at_large_stiffness` checks it against
@@ -242,8 +245,16 @@ struct Work {
     f: Vec<f64>,
     rhs: Vec<f64>,
     x: Vec<f64>,
+    /// M Γ at the start of the next step, the Γ it belongs to, and the steps since it was last
+    /// computed by a full mat-vec.
     downwash: Vec<f64>,
+    last_gamma: Vec<f64>,
+    steps_since_sync: usize,
 }
+
+/// Steps after which the carried-over downwash M Γ is recomputed (bounds the round-off drift
+/// of the update to ~RESYNC_STEPS ε).
+const RESYNC_STEPS: usize = 32;
 
 impl RosenbrockW {
     /// Sets up the scheme for the lifting line `ll` and step `h` \[s\]: one Hessenberg
@@ -273,6 +284,8 @@ impl RosenbrockW {
             rhs: vec![0.0; 3 * n],
             x: vec![0.0; n],
             downwash: vec![0.0; n],
+            last_gamma: vec![f64::NAN; n],
+            steps_since_sync: 0,
         };
         Self {
             n,
@@ -304,7 +317,13 @@ impl RosenbrockW {
             .fold(0.0_f64, |a, &b| a.max(b));
         self.factor(h * GAMMA * u_ref);
         let mut w = std::mem::take(&mut self.work);
-        matvec(&self.m, &xi[..n], &mut w.downwash);
+        // M Γ_n: carried over from the previous step (M Γ_{n+1} = M Γ_n + Σ b_i M k_Γ,i, exact
+        // up to round-off) when the caller left Γ as that step returned it, recomputed otherwise
+        // and every RESYNC_STEPS steps.
+        if w.steps_since_sync >= RESYNC_STEPS || w.last_gamma[..] != xi[..n] {
+            matvec(&self.m, &xi[..n], &mut w.downwash);
+            w.steps_since_sync = 0;
+        }
         let u0 = &inputs[0].airspeed;
         for s in 0..4 {
             // Stage point and its downwash (M is linear: M Y = M ξ + Σ a M k).
@@ -361,7 +380,12 @@ impl RosenbrockW {
             for (x, k) in xi.iter_mut().zip(&w.k[s]) {
                 *x += b * k;
             }
+            for (d, mk) in w.downwash.iter_mut().zip(&w.mk[s]) {
+                *d += b * mk;
+            }
         }
+        w.last_gamma.copy_from_slice(&xi[..n]);
+        w.steps_since_sync += 1;
         self.work = w;
     }
 
@@ -370,10 +394,16 @@ impl RosenbrockW {
     fn factor(&mut self, sigma: f64) {
         let n = self.n;
         let w = &mut self.work;
-        for (l, hh) in w.lu.iter_mut().zip(&self.hess) {
-            *l = sigma * hh;
-        }
+        // Only the Hessenberg part (j ≥ i − 1) is read below.
         for i in 0..n {
+            let row = i * n..(i + 1) * n;
+            let start = i.saturating_sub(1);
+            for (l, hh) in w.lu[row.clone()][start..]
+                .iter_mut()
+                .zip(&self.hess[row][start..])
+            {
+                *l = sigma * hh;
+            }
             w.lu[i * n + i] += 1.0;
         }
         for c in 0..n.saturating_sub(1) {

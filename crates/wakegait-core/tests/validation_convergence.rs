@@ -124,7 +124,7 @@ fn ullt_integration_is_third_order_in_time_step() {
 }
 
 /// The same differences at 40, 80 and 160 elements, where the narrow tip elements are stiff
-/// (h·ρ ≈ 15, 60, 230 at 100 steps per cycle). For stiff modes whose h·λ is neither small nor
+/// (h·ρ ≈ 15, 50, 210 at 100 steps per cycle, from the sub-steps RK4 needed). For stiff modes whose h·λ is neither small nor
 /// large, one-step linearly implicit schemes show the classical order reduction of stiff
 /// problems with time-dependent data (Hairer & Wanner, Solving ODEs II, §IV.15; here also the
 /// approximate Jacobian, r = U_i/u ≠ 1): the ratios stay below 8 over the practical range.
