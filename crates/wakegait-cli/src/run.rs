@@ -53,7 +53,11 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         case.params.snapshot_steps.sort_unstable();
         case.params.snapshot_steps.dedup();
         let case = &case;
-        let result = simulate_with_progress(case, k, cases.len())?;
+        let free = crate::trim::run_free(case)?;
+        let result = match &free {
+            Some((f, _)) => f.result.clone(),
+            None => simulate_with_progress(case, k, cases.len())?,
+        };
         let sim_time = started.elapsed().as_secs_f64();
         let dir = out.join(&case.name);
         let wake = (case.params.wake.mode != WakeMode::Off).then(|| {
@@ -88,15 +92,23 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
             post_time = t.elapsed().as_secs_f64();
         }
         let mut summary = results::case_summary(case, &result, started.elapsed().as_secs_f64());
+        if let Some((f, extra)) = &free {
+            crate::trim::write_free_outputs(&dir, case, f)?;
+            summary["free_flight"] = extra.clone();
+        }
         summary["simulation_time_s"] = json!(sim_time);
         summary["postprocessing_time_s"] = json!(post_time);
         summary["downstroke_vortex_strength"] = json!(strengths.downstroke);
         summary["upstroke_vortex_strength"] = json!(strengths.upstroke);
         summary["downstroke_vortex_sign"] = json!(strengths.downstroke_sign);
         summary["upstroke_vortex_sign"] = json!(strengths.upstroke_sign);
-        if let Some(v) = half_stroke_volumes(case, &result)? {
+        if let Some(v) = half_stroke_volumes(case, &result, false)? {
             summary["downstroke_omega_x_volume_m3"] = v.0;
             summary["upstroke_omega_x_volume_m3"] = v.1;
+        }
+        if let Some(v) = half_stroke_volumes(case, &result, true)? {
+            summary["downstroke_omega_x_volume_as_shed_m3"] = v.0;
+            summary["upstroke_omega_x_volume_as_shed_m3"] = v.1;
         }
         summary["mean_downstroke_circulation"] = json!(strengths.mean_downstroke);
         summary["mean_upstroke_circulation"] = json!(strengths.mean_upstroke);
@@ -105,6 +117,7 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         summary["peak_negative_circulation"] = json!(strengths.peak_negative);
         if let Some((_, p, _, _)) = comparison.last().filter(|c| c.0 == case.name) {
             summary["omega_x_100_volume_m3"] = json!(p.omega_volume_100);
+            summary["iso_fragment_share"] = crate::post::fragments_json(&p.iso_fragments);
         }
         summaries.push(summary);
     }
@@ -126,22 +139,26 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
 fn half_stroke_volumes(
     case: &Case,
     result: &SimulationResult,
+    as_shed: bool,
 ) -> Result<Option<(serde_json::Value, serde_json::Value)>, Failure> {
-    let Some(sigma) = case.params.wake.core.radius() else {
-        return Ok(None);
-    };
     if case.params.wake.mode == WakeMode::Off {
         return Ok(None);
     }
     let levels: Vec<f64> = post::ISO_LEVELS.iter().map(|l| l.0).collect();
-    let v = metrics::half_stroke_volumes(
+    let Some(v) = metrics::half_stroke_volumes(
         result,
         case.steps_per_cycle,
-        sigma,
+        &case.params.wake,
+        case.params.solver.time_step,
         &levels,
         post::GRID_POINTS,
+        post::VORTICITY_FLOOR,
+        as_shed,
     )
-    .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?;
+    .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?
+    else {
+        return Ok(None);
+    };
     let obj = |vols: &[f64]| {
         let mut m = serde_json::Map::new();
         for (l, v) in levels.iter().zip(vols) {

@@ -2,17 +2,20 @@
 //!
 //! Each step m (t_{m−1} → t_m = m Δt), with the wake time step k = `wake.shed_interval`
 //! (1 = every step; see [`crate::wake`]):
-//! 1. free wake, when m − 1 is a multiple of k: induced velocity at every moving wake point
-//!    from the lattice at t_{m−1} (mirrored for a symmetric gait; per-segment cores with core
-//!    growth; reused from a snapshot taken at t_{m−1});
+//! 1. free wake, when m − 1 is a multiple of k: with Adams–Bashforth 2, the induced velocity
+//!    at every moving wake point from the lattice at t_{m−1} (mirrored for a symmetric gait;
+//!    per-segment cores with core growth); with Runge–Kutta (default) only a stage-1 velocity
+//!    reused from a snapshot taken at t_{m−1}, if any;
 //! 2. aerodynamic state ξ = (Γ, λ) advanced by one step of the Rosenbrock-W scheme of
 //!    [`crate::integrator`] (order 3, not limited by the stiffness of the tip elements), with
 //!    the kinematic inputs exact at its four stage times;
 //! 3. loads at t_m (added mass and the pitching couple use dw_mid/dt and ġ from centred
 //!    differences of the analytic normal velocities, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸
 //!    relative, far below the model error; profile drag with C_d0 > 0);
-//! 4. when m is a multiple of k: wake points moved to t_m (Adams–Bashforth 2 over k Δt for a
-//!    free wake), then a new row is shed from the trailing edge at t_m with Γ(t_m).
+//! 4. when m is a multiple of k: wake points moved to t_m over Δt_w = k Δt (a free wake: RK4
+//!    or RK3 with the wing's quarter chord and Γ at the stage times, [`crate::wake_step`]; or
+//!    AB2 with the velocity of step 1), then a new row is shed from the trailing edge at t_m
+//!    with Γ(t_m).
 //!
 //! Initial condition: ξ = 0 at t = 0 (impulsive start), which is what the Wagner
 //! verification needs; for gaits, transient cycles are discarded by the caller's averages.
@@ -27,6 +30,7 @@ use crate::geometry::{BladeElements, Wing, WingParams};
 use crate::integrator::{RosenbrockW, STAGE_TIMES};
 use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, V3, WingState};
 use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
+use crate::wake_step::{WakeStepper, uses_stages};
 
 /// Time discretization.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -177,6 +181,7 @@ pub fn simulate(
     let mut records = Vec::with_capacity(steps + 1);
     let mut snapshots = Vec::new();
     let mut wake = Wake::new(n + 1);
+    wake.ring_circulation = case.wake.ring_circulation;
     let mirror = case.uses_mirror_symmetry();
     let mut segments = Segments::default();
 
@@ -209,12 +214,21 @@ pub fn simulate(
     let mut ws_a = WingState::default();
     let mut in_stage = [AeroInput::default(), AeroInput::default()];
     let k = case.wake.shed_interval.max(1);
-    let mut wake_velocity: Option<(Vec<V3>, usize)> = None;
+    let mut wake_velocity: Option<(Option<Vec<V3>>, usize)> = None;
+    let stepper = WakeStepper {
+        kin: &kin,
+        params: &case.wake,
+        mirror,
+        time_step: dt,
+        speed: case.body.speed,
+    };
     for step in 1..=steps {
         let t0 = (step - 1) as f64 * dt;
         // 1. Wake velocity from the lattice at t0 (before the wing moves), at the start of each
         //    wake step (k = shed_interval aero steps; t0 is then the time of the newest row).
         //    Rows older than a freeze age neither move nor need a velocity (they still induce).
+        //    With a Runge–Kutta wake integrator only the stage-1 velocity is taken here (from a
+        //    snapshot at t0, if any); the stages are evaluated in step 4 ([`crate::wake_step`]).
         if (step - 1).is_multiple_of(k) && case.wake.mode == WakeMode::Free && wake.rows() > 0 {
             let frozen_before = match case.wake.age_limit {
                 Some(AgeLimit::Freeze { max_age_steps }) => {
@@ -225,19 +239,28 @@ pub fn simulate(
             let first_free_row = wake.first_row_shed_at_or_after(frozen_before);
             // A snapshot taken at the end of the previous step holds the same lattice's
             // velocities at every point: reuse them.
-            let u = match snapshots.last() {
-                Some(s) if s.step == step - 1 && first_free_row == 0 => s.wake_velocity.clone(),
-                _ => {
+            let reused = match snapshots.last() {
+                Some(s) if s.step == step - 1 && first_free_row == 0 => {
+                    Some(s.wake_velocity.clone())
+                }
+                _ => None,
+            };
+            let u = match reused {
+                Some(u) => Some(u),
+                None if !uses_stages(case.wake.integrator) => {
                     ll.outputs(&xi, &in0, &mut scratch);
                     let bound = BoundLattice {
                         quarter_chord: &ws0.edge_quarter_chord,
                         gamma: &scratch.gamma,
                     };
                     lattice_segments(&wake, &bound, &case.wake, step - 1, dt, &mut segments);
-                    wake.induced_velocity(&segments, &case.wake, first_free_row, mirror)
+                    Some(wake.induced_velocity(&segments, &case.wake, first_free_row, mirror))
                 }
+                None => None,
             };
-            check_wake_velocity(&u, &in0, case.body.speed, n + 1, step, t0)?;
+            if let Some(u) = &u {
+                check_wake_velocity(u, &in0, case.body.speed, n + 1, step, t0)?;
+            }
             wake_velocity = Some((u, first_free_row));
         }
 
@@ -259,8 +282,21 @@ pub fn simulate(
 
         // 4. Wake motion (one wake step Δt_w = k Δt) and shedding, every k-th step.
         if case.wake.mode != WakeMode::Off && step.is_multiple_of(k) {
-            if let Some((u, first_free_row)) = wake_velocity.take() {
-                wake.advance(&u, k as f64 * dt, first_free_row);
+            match wake_velocity.take() {
+                Some((u, first_free_row)) if uses_stages(case.wake.integrator) => {
+                    stepper.step(
+                        &mut wake,
+                        &in1,
+                        &records,
+                        step,
+                        k,
+                        first_free_row,
+                        u,
+                        &mut segments,
+                    )?;
+                }
+                Some((Some(u), first_free_row)) => wake.advance(&u, k as f64 * dt, first_free_row),
+                _ => {}
             }
             wake.shed(step, &ws1.edge_trailing, &scratch.gamma);
             if let Some(AgeLimit::Drop { max_age_steps }) = case.wake.age_limit {
@@ -302,6 +338,90 @@ pub fn simulate(
         final_wing: ws0,
         final_wake: wake,
     })
+}
+
+/// RK4 stability limit used for the sub-step choice: |h λ| ≤ 2 (the stability region of RK4
+/// reaches 2.78 on the negative real axis and 2.83 on the imaginary axis).
+pub const RK4_STABILITY_LIMIT: f64 = 2.0;
+
+/// Largest allowed number of sub-steps per output step.
+pub const MAX_SUBSTEPS: usize = 4096;
+
+/// Number of RK4 sub-steps per output step that keeps the integration stable.
+///
+/// [`simulate`] no longer uses it (its Rosenbrock-W integrator, [`crate::integrator`], is not
+/// limited by the stiffness); the free-flight mode of [`crate::dynamics`] still integrates the
+/// lifting line with RK4 sub-steps and chooses them here.
+///
+/// The ULLT state space is stiff: the Prandtl downwash feeds a tip element's circulation back on
+/// itself on the time scale Δs_tip/U, and cosine spacing makes the tip elements very narrow
+/// (Δs_tip ≈ L π²/(4n²)); the Fourier modes k ≈ n give rates ≈ ½ a0 Φ(0) U n²/(2L). The
+/// system is linear in ξ, `dξ/dt = A(U) ξ + B w`, so its spectral radius ρ is estimated by power
+/// iteration on A (the derivative with w = 0) at the largest airspeed each element sees over the
+/// run (a scan of the kinematics at every output step), with a 25 % safety margin. The sub-step
+/// is then h = Δt/m with m = ⌈1.25 ρ Δt / 2⌉.
+pub fn stable_substeps(
+    kin: &Kinematics,
+    ll: &LiftingLine,
+    aero: &AeroParams,
+    dt: f64,
+    steps: usize,
+    scratch: &mut AeroOutputs,
+) -> Result<usize, NumericalError> {
+    let n = ll.n;
+    let mut u_max = vec![aero.min_airspeed; n];
+    let mut ws = WingState::default();
+    let mut input = AeroInput::default();
+    let samples = steps.clamp(1, 400);
+    for k in 0..=samples {
+        let t = dt * steps as f64 * k as f64 / samples as f64;
+        kin.evaluate_detail(t, Detail::Elements, &mut ws)?;
+        fill_input(&ws, aero, &mut input);
+        for (m, u) in u_max.iter_mut().zip(&input.airspeed) {
+            *m = m.max(*u);
+        }
+    }
+    let input = AeroInput {
+        airspeed: u_max,
+        normal_velocity: vec![0.0; n],
+    };
+    // Power iteration: ρ ≈ geometric mean growth of ‖A^k x‖ over the last iterations.
+    let len = ll.state_len();
+    let mut x: Vec<f64> = (0..len)
+        .map(|i| 1.0 + 0.37 * ((i * 7919) % 13) as f64)
+        .collect();
+    let mut y = vec![0.0; len];
+    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let nx = norm(&x);
+    x.iter_mut().for_each(|v| *v /= nx);
+    let (iterations, averaged) = (80, 40);
+    let mut log_growth = 0.0;
+    for it in 0..iterations {
+        ll.derivative(&x, &input, scratch, &mut y);
+        let g = norm(&y);
+        if !(g > 0.0 && g.is_finite()) {
+            return Ok(1);
+        }
+        if it >= iterations - averaged {
+            log_growth += g.ln();
+        }
+        for (a, b) in x.iter_mut().zip(&y) {
+            *a = b / g;
+        }
+    }
+    let rho = (log_growth / averaged as f64).exp();
+    let m = (1.25 * rho * dt / RK4_STABILITY_LIMIT).ceil().max(1.0);
+    if m > MAX_SUBSTEPS as f64 {
+        return Err(NumericalError::Exploded {
+            quantity: "RK4 sub-steps needed for stability",
+            step: 0,
+            time: 0.0,
+            element: 0,
+            value: m,
+            limit: MAX_SUBSTEPS as f64,
+        });
+    }
+    Ok(m as usize)
 }
 
 /// Any failure of [`simulate`].
@@ -348,7 +468,7 @@ fn check_state(xi: &[f64], n: usize, step: usize, time: f64) -> Result<(), Numer
 /// Wake points may not move faster than 100 times the fastest wing section (or the flight
 /// speed): a regularized wake induces at most ~Γ/r_c, far below that, so a faster point means
 /// the wake has blown up (e.g. a core radius far too small for the time step).
-fn check_wake_velocity(
+pub(crate) fn check_wake_velocity(
     u: &[V3],
     input: &AeroInput,
     speed: f64,

@@ -12,14 +12,22 @@ use thiserror::Error;
 use wakegait_core::ParamError;
 use wakegait_core::aero::AeroParams;
 use wakegait_core::biot_savart::CoreModel;
+use wakegait_core::dynamics::{
+    FlightDynamics, FreeFlightParams, MassProperties, Primer, STANDARD_GRAVITY, SegmentMass,
+    attitude_from_euler,
+};
 use wakegait_core::geometry::{BladeElements, Mount, PitchAxis, Planform, Wing, WingParams};
 use wakegait_core::kinematics::{
     BodyParams, FourierSeries, GaitParams, Morphing, ShapeFunctions, presets,
 };
+use wakegait_core::kinematics::{BodyState, V3};
 use wakegait_core::linkage::LinkageParams;
 use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
-use wakegait_core::wake::{AgeLimit, CoreGrowth, Precision, Symmetry, WakeMode, WakeParams};
+use wakegait_core::wake::{
+    AgeLimit, CoreGrowth, DEFAULT_FREEZE_AFTER_CYCLES, Precision, RingCirculation, Symmetry,
+    WakeIntegrator, WakeMode, WakeParams, default_shed_interval,
+};
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.
 pub const DEFAULT_CASE_TOML: &str = include_str!("default_case.toml");
@@ -66,6 +74,13 @@ pub struct RawFlight {
     pub density: Option<f64>,
     pub body_pitch_deg: Option<f64>,
     pub heave_amplitude: Option<f64>,
+    /// Body dynamics: "constrained" (default) or "free" (see [`validate_body`]).
+    pub dynamics: Option<RawDynamics>,
+    pub roll_deg: Option<f64>,
+    pub yaw_deg: Option<f64>,
+    pub climb_rate: Option<f64>,
+    pub rates_deg_s: Option<Vec<f64>>,
+    pub gravity: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -186,6 +201,8 @@ pub enum RawSymmetry {
 pub enum RawAgeAction {
     Freeze,
     Drop,
+    /// Every row stays free (no age limit).
+    None,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -208,10 +225,31 @@ pub struct RawWake {
     pub shed_every_steps: Option<i64>,
     /// Arithmetic of the free wake's direct sums: "f64" (default) or "f32".
     pub precision: Option<RawPrecision>,
-    /// Eddy-viscosity coefficient δ of the core growth r_c² = r_c0² + 4αδν·age (none = no growth).
+    /// Eddy-viscosity coefficient δ of the core growth σ² = σ0² + 4δν·age (default 100; 0 = no
+    /// growth).
     pub core_growth_delta: Option<f64>,
     /// Kinematic viscosity ν of the core growth [m²/s] (default 1.5e-5, air).
     pub kinematic_viscosity: Option<f64>,
+    /// Time integrator of a free wake: "runge-kutta4" (default), "runge-kutta3" or
+    /// "adams-bashforth2".
+    pub integrator: Option<RawIntegrator>,
+    /// Circulation of a wake ring: "mid-interval" (default) or "at-shedding".
+    pub ring_circulation: Option<RawRingCirculation>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawRingCirculation {
+    MidInterval,
+    AtShedding,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawIntegrator {
+    AdamsBashforth2,
+    RungeKutta3,
+    RungeKutta4,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -242,6 +280,9 @@ pub struct RawCase {
     pub solver: Option<RawSolver>,
     pub wake: Option<RawWake>,
     pub output: Option<RawOutput>,
+    pub body: Option<RawBody>,
+    pub primer: Option<RawPrimer>,
+    pub governor: Option<RawGovernor>,
     pub design: Option<toml::Table>,
     /// `[[case]]` entries (top level only; the strict first pass parses the whole file into
     /// this one struct so errors keep their line numbers).
@@ -269,6 +310,8 @@ pub struct Case {
     pub design: Option<toml::Table>,
     /// Morphing preset name as written in the file.
     pub morphing_name: String,
+    /// Body model, dynamics mode, primer and governor (`[body]`, `[primer]`, `[governor]`).
+    pub flight_model: FlightModel,
 }
 
 impl Case {
@@ -491,7 +534,7 @@ fn series(
 }
 
 /// Largest `flight.density` [kg/m³]: liquids too (water 998, water-tunnel experiments; glycerol
-/// mixtures up to ≈ 1260), with margin.
+/// mixtures up to ≈ 1260), with margin. (0 is allowed: vacuum, for free-flight checks.)
 pub const MAX_DENSITY: f64 = 2000.0;
 
 /// Largest `wing.profile_drag` C_d0 (a flat plate broadside is ≈ 2).
@@ -586,7 +629,7 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         fl.density.unwrap_or(1.225),
         0.0,
         MAX_DENSITY,
-        true,
+        false,
     )?;
     let pitch = check_range(
         ctx,
@@ -887,133 +930,13 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         ..AeroParams::default()
     };
 
-    let wk = raw.wake.clone().unwrap_or_default();
-    let mode = match wk.mode.unwrap_or(RawWakeMode::Free) {
-        RawWakeMode::Free => WakeMode::Free,
-        RawWakeMode::Prescribed => WakeMode::Prescribed,
-        RawWakeMode::Off => WakeMode::Off,
-    };
-    let radius = check_range(
+    let wake = validate_wake(
         ctx,
-        "wake.core_radius",
-        wk.core_radius.unwrap_or(0.01),
-        0.0,
+        &raw.wake.clone().unwrap_or_default(),
         span,
-        true,
+        steps_per_cycle,
     )?;
-    let core = match wk.core_model.unwrap_or(RawCoreModel::LambOseen) {
-        RawCoreModel::LambOseen => CoreModel::LambOseen { radius },
-        RawCoreModel::Vatistas => CoreModel::Vatistas { radius },
-        RawCoreModel::None => CoreModel::None,
-    };
-    let age_limit = match (wk.max_age_cycles, wk.age_action) {
-        (None, None) => None,
-        (None, Some(_)) => {
-            return Err(ConfigError::invalid(
-                ctx,
-                "wake.max_age_cycles",
-                "(missing)",
-                "set together with wake.age_action",
-            ));
-        }
-        (Some(a), action) => {
-            let a = check_range(ctx, "wake.max_age_cycles", a, 0.0, 1e4, true)?;
-            let max_age_steps = ((a * steps_per_cycle as f64).round() as usize).max(1);
-            Some(match action.unwrap_or(RawAgeAction::Freeze) {
-                RawAgeAction::Freeze => AgeLimit::Freeze { max_age_steps },
-                RawAgeAction::Drop => AgeLimit::Drop { max_age_steps },
-            })
-        }
-    };
-    let tree = match wk.tree_tolerance {
-        Some(tol) => TreecodeParams::with_tolerance(check_range(
-            ctx,
-            "wake.tree_tolerance",
-            tol,
-            0.0,
-            0.1,
-            true,
-        )?),
-        None => TreecodeParams::default(),
-    };
-    let summation = match wk.summation.unwrap_or(RawSummation::Auto) {
-        RawSummation::Auto => Summation::Auto {
-            min_interactions: AUTO_MIN_INTERACTIONS,
-            tree,
-        },
-        RawSummation::Direct => Summation::Direct,
-        RawSummation::Tree => Summation::Treecode(tree),
-    };
-    let shed_interval = check_int(
-        ctx,
-        "wake.shed_every_steps",
-        wk.shed_every_steps.unwrap_or(1),
-        1,
-        steps_per_cycle.max(1) as i64,
-    )?;
-    if !steps_per_cycle.is_multiple_of(shed_interval) {
-        return Err(ConfigError::invalid(
-            ctx,
-            "wake.shed_every_steps",
-            shed_interval,
-            format!("a divisor of the {steps_per_cycle} steps per cycle"),
-        ));
-    }
-    let core_growth = match (wk.core_growth_delta, wk.kinematic_viscosity) {
-        (None, None) => None,
-        (None, Some(_)) => {
-            return Err(ConfigError::invalid(
-                ctx,
-                "wake.core_growth_delta",
-                "(missing)",
-                "set together with wake.kinematic_viscosity",
-            ));
-        }
-        (Some(delta), nu) => {
-            if wk.core_model == Some(RawCoreModel::None) {
-                return Err(ConfigError::invalid(
-                    ctx,
-                    "wake.core_growth_delta",
-                    delta,
-                    "a core model with a radius (core_model = \"none\" has no core to grow)",
-                ));
-            }
-            Some(CoreGrowth {
-                eddy_viscosity_factor: check_range(
-                    ctx,
-                    "wake.core_growth_delta",
-                    delta,
-                    1.0,
-                    1e4,
-                    false,
-                )?,
-                kinematic_viscosity: check_range(
-                    ctx,
-                    "wake.kinematic_viscosity",
-                    nu.unwrap_or(1.5e-5),
-                    0.0,
-                    1e-2,
-                    true,
-                )?,
-            })
-        }
-    };
-    let wake = WakeParams {
-        core_growth,
-        shed_interval,
-        precision: match wk.precision.unwrap_or(RawPrecision::F64) {
-            RawPrecision::F64 => Precision::F64,
-            RawPrecision::F32 => Precision::F32,
-        },
-        mode,
-        core,
-        age_limit,
-        summation,
-        symmetry: match wk.symmetry.unwrap_or(RawSymmetry::Auto) {
-            RawSymmetry::Auto => Symmetry::Auto,
-            RawSymmetry::Off => Symmetry::Off,
-        },
-    };
+    let mode = wake.mode;
 
     let out = raw.output.clone().unwrap_or_default();
     let vtk_every = check_int(
@@ -1052,12 +975,588 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         wake,
         snapshot_steps,
     };
+    let flight_model = validate_body(ctx, raw, &params)?;
     Ok(Case {
+        flight_model,
         name,
         params,
         steps_per_cycle,
         output,
         design: raw.design.clone(),
         morphing_name,
+    })
+}
+
+/// `flight.dynamics`.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawDynamics {
+    Constrained,
+    Free,
+}
+
+/// `[body]`: mass properties (DESIGN.md §8; defaults [`MassProperties::aerobat`]).
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawBody {
+    pub mass: Option<f64>,
+    pub com: Option<Vec<f64>>,
+    pub inertia: Option<Vec<f64>>,
+    pub proximal_mass: Option<f64>,
+    pub proximal_com: Option<Vec<f64>>,
+    pub proximal_inertia: Option<Vec<f64>>,
+    pub distal_mass: Option<f64>,
+    pub distal_com: Option<Vec<f64>>,
+    pub distal_inertia: Option<Vec<f64>>,
+}
+
+/// `[primer]`: initial primer and its bounds.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawPrimer {
+    pub frequency: Option<f64>,
+    pub amplitude_scale: Option<f64>,
+    pub sweep_offset_deg: Option<f64>,
+    pub frequency_bounds: Option<Vec<f64>>,
+    pub amplitude_scale_bounds: Option<Vec<f64>>,
+    pub sweep_offset_bounds_deg: Option<Vec<f64>>,
+}
+
+/// `[governor]`: the reference governor's constraints.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawGovernor {
+    pub enabled: Option<bool>,
+    pub pitch_band_deg: Option<Vec<f64>>,
+    pub sink_rate_band: Option<Vec<f64>>,
+    pub horizon_cycles: Option<i64>,
+    pub tightening: Option<f64>,
+}
+
+/// The governor's constraints as configured (the trim supplies its model at run time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GovernorSettings {
+    /// Pitch band \[rad\].
+    pub pitch_band: (f64, f64),
+    /// Sink-rate band [m/s] (sink = −ż).
+    pub sink_band: (f64, f64),
+    pub horizon_cycles: usize,
+    /// Constraint tightening fraction (see `GovernorParams::tightening`).
+    pub tightening: f64,
+}
+
+/// Body model, dynamics mode, primer and governor of a case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlightModel {
+    pub dynamics: FlightDynamics,
+    /// Mass properties, initial state (from `[flight]`), gravity and initial primer.
+    pub free: FreeFlightParams,
+    pub primer_lower: Primer,
+    pub primer_upper: Primer,
+    /// `[governor] enabled = true`.
+    pub governor: Option<GovernorSettings>,
+}
+
+fn vec3(
+    ctx: &str,
+    field: &str,
+    v: Option<&Vec<f64>>,
+    default: V3,
+    lo: f64,
+    hi: f64,
+) -> Result<V3, ConfigError> {
+    let Some(v) = v else { return Ok(default) };
+    if v.len() != 3 {
+        return Err(ConfigError::invalid(
+            ctx,
+            field,
+            format!("{} values", v.len()),
+            "3 values [x, y, z]",
+        ));
+    }
+    for (k, x) in v.iter().enumerate() {
+        check_range(ctx, &format!("{field}[{k}]"), *x, lo, hi, false)?;
+    }
+    Ok(V3::new(v[0], v[1], v[2]))
+}
+
+fn band(
+    ctx: &str,
+    field: &str,
+    v: Option<&Vec<f64>>,
+    default: (f64, f64),
+    lo: f64,
+    hi: f64,
+) -> Result<(f64, f64), ConfigError> {
+    let Some(v) = v else { return Ok(default) };
+    if v.len() != 2 || !(v[0] <= v[1]) {
+        return Err(ConfigError::invalid(
+            ctx,
+            field,
+            format!("{v:?}"),
+            "[lower, upper] with lower <= upper",
+        ));
+    }
+    Ok((
+        check_range(ctx, &format!("{field}[0]"), v[0], lo, hi, false)?,
+        check_range(ctx, &format!("{field}[1]"), v[1], lo, hi, false)?,
+    ))
+}
+
+/// Validates `flight.dynamics`, the free-flight initial state keys of `[flight]`, `[body]`,
+/// `[primer]` and `[governor]` (DESIGN.md §8).
+pub fn validate_body(
+    ctx: &str,
+    raw: &RawCase,
+    params: &CaseParams,
+) -> Result<FlightModel, ConfigError> {
+    let fl = raw.flight.clone().unwrap_or_default();
+    let dynamics = match fl.dynamics.unwrap_or(RawDynamics::Constrained) {
+        RawDynamics::Constrained => FlightDynamics::Constrained,
+        RawDynamics::Free => FlightDynamics::Free,
+    };
+    if dynamics == FlightDynamics::Free && params.body.heave_amplitude != 0.0 {
+        return Err(ConfigError::invalid(
+            ctx,
+            "flight.heave_amplitude",
+            params.body.heave_amplitude,
+            "0 with flight.dynamics = \"free\" (heave is prescribed motion)",
+        ));
+    }
+    let b = raw.body.clone().unwrap_or_default();
+    let w = &params.wing;
+    let d = MassProperties::aerobat(w.proximal_span, 0.5 * w.span - w.proximal_span);
+    let big = 1e3;
+    let mass = MassProperties {
+        body_mass: check_range(
+            ctx,
+            "body.mass",
+            b.mass.unwrap_or(d.body_mass),
+            0.0,
+            big,
+            true,
+        )?,
+        body_com: vec3(ctx, "body.com", b.com.as_ref(), d.body_com, -big, big)?,
+        body_inertia: vec3(
+            ctx,
+            "body.inertia",
+            b.inertia.as_ref(),
+            d.body_inertia,
+            0.0,
+            big,
+        )?,
+        proximal: SegmentMass {
+            mass: check_range(
+                ctx,
+                "body.proximal_mass",
+                b.proximal_mass.unwrap_or(d.proximal.mass),
+                0.0,
+                big,
+                false,
+            )?,
+            com: vec3(
+                ctx,
+                "body.proximal_com",
+                b.proximal_com.as_ref(),
+                d.proximal.com,
+                -big,
+                big,
+            )?,
+            inertia: vec3(
+                ctx,
+                "body.proximal_inertia",
+                b.proximal_inertia.as_ref(),
+                d.proximal.inertia,
+                0.0,
+                big,
+            )?,
+        },
+        distal: SegmentMass {
+            mass: check_range(
+                ctx,
+                "body.distal_mass",
+                b.distal_mass.unwrap_or(d.distal.mass),
+                0.0,
+                big,
+                false,
+            )?,
+            com: vec3(
+                ctx,
+                "body.distal_com",
+                b.distal_com.as_ref(),
+                d.distal.com,
+                -big,
+                big,
+            )?,
+            inertia: vec3(
+                ctx,
+                "body.distal_inertia",
+                b.distal_inertia.as_ref(),
+                d.distal.inertia,
+                0.0,
+                big,
+            )?,
+        },
+    };
+    let deg = std::f64::consts::PI / 180.0;
+    let roll = check_range(
+        ctx,
+        "flight.roll_deg",
+        fl.roll_deg.unwrap_or(0.0),
+        -180.0,
+        180.0,
+        false,
+    )? * deg;
+    let yaw = check_range(
+        ctx,
+        "flight.yaw_deg",
+        fl.yaw_deg.unwrap_or(0.0),
+        -180.0,
+        180.0,
+        false,
+    )? * deg;
+    let climb = check_range(
+        ctx,
+        "flight.climb_rate",
+        fl.climb_rate.unwrap_or(0.0),
+        -100.0,
+        100.0,
+        false,
+    )?;
+    let rates = vec3(
+        ctx,
+        "flight.rates_deg_s",
+        fl.rates_deg_s.as_ref(),
+        V3::zeros(),
+        -1e5,
+        1e5,
+    )? * deg;
+    let gravity = check_range(
+        ctx,
+        "flight.gravity",
+        fl.gravity.unwrap_or(STANDARD_GRAVITY),
+        0.0,
+        100.0,
+        false,
+    )?;
+    let attitude = attitude_from_euler(roll, params.body.pitch, yaw);
+    let initial = BodyState {
+        position: V3::zeros(),
+        attitude,
+        velocity: V3::new(params.body.speed, 0.0, climb),
+        angular_velocity: rates,
+    };
+
+    let pr = raw.primer.clone().unwrap_or_default();
+    let f0 = params.gait.frequency;
+    let sweep_ok = matches!(params.gait.left, Morphing::ThreeAxes(_));
+    let linkage = matches!(params.gait.left, Morphing::KineticSculpture(_));
+    let fb = band(
+        ctx,
+        "primer.frequency_bounds",
+        pr.frequency_bounds.as_ref(),
+        (0.5 * f0, 1.5 * f0),
+        1e-6,
+        1000.0,
+    )?;
+    let kb = band(
+        ctx,
+        "primer.amplitude_scale_bounds",
+        pr.amplitude_scale_bounds.as_ref(),
+        (1.0, 1.0),
+        0.0,
+        10.0,
+    )?;
+    let sb_default = if sweep_ok { (-20.0, 20.0) } else { (0.0, 0.0) };
+    let sb = band(
+        ctx,
+        "primer.sweep_offset_bounds_deg",
+        pr.sweep_offset_bounds_deg.as_ref(),
+        sb_default,
+        -90.0,
+        90.0,
+    )?;
+    if !sweep_ok && (sb.0 != 0.0 || sb.1 != 0.0 || pr.sweep_offset_deg.is_some_and(|v| v != 0.0)) {
+        return Err(ConfigError::invalid(
+            ctx,
+            "primer.sweep_offset_deg",
+            format!("{sb:?}"),
+            "0 unless gait.morphing = \"three-axes\" (no sweep to offset)",
+        ));
+    }
+    if linkage && (kb.0 != 1.0 || kb.1 != 1.0 || pr.amplitude_scale.is_some_and(|v| v != 1.0)) {
+        return Err(ConfigError::invalid(
+            ctx,
+            "primer.amplitude_scale",
+            format!("{kb:?}"),
+            "1 with gait.morphing = \"kinetic-sculpture\" (the links set the stroke)",
+        ));
+    }
+    let primer = Primer {
+        frequency: check_range(
+            ctx,
+            "primer.frequency",
+            pr.frequency.unwrap_or(f0),
+            fb.0,
+            fb.1,
+            false,
+        )?,
+        amplitude_scale: check_range(
+            ctx,
+            "primer.amplitude_scale",
+            pr.amplitude_scale.unwrap_or(1.0),
+            kb.0,
+            kb.1,
+            false,
+        )?,
+        sweep_offset: check_range(
+            ctx,
+            "primer.sweep_offset_deg",
+            pr.sweep_offset_deg.unwrap_or(0.0),
+            sb.0,
+            sb.1,
+            false,
+        )? * deg,
+    };
+    primer
+        .apply(&params.gait)
+        .map_err(|e| ConfigError::from_param(ctx, e))?;
+    let primer_lower = Primer {
+        frequency: fb.0,
+        amplitude_scale: kb.0,
+        sweep_offset: sb.0 * deg,
+    };
+    let primer_upper = Primer {
+        frequency: fb.1,
+        amplitude_scale: kb.1,
+        sweep_offset: sb.1 * deg,
+    };
+
+    let gr = raw.governor.clone().unwrap_or_default();
+    let governor = if gr.enabled.unwrap_or(false) {
+        if dynamics != FlightDynamics::Free {
+            return Err(ConfigError::invalid(
+                ctx,
+                "governor.enabled",
+                true,
+                "only with flight.dynamics = \"free\"",
+            ));
+        }
+        let pb = band(
+            ctx,
+            "governor.pitch_band_deg",
+            gr.pitch_band_deg.as_ref(),
+            (-90.0, 90.0),
+            -90.0,
+            90.0,
+        )?;
+        Some(GovernorSettings {
+            pitch_band: (pb.0 * deg, pb.1 * deg),
+            sink_band: band(
+                ctx,
+                "governor.sink_rate_band",
+                gr.sink_rate_band.as_ref(),
+                (-1.0, 1.0),
+                -100.0,
+                100.0,
+            )?,
+            horizon_cycles: check_int(
+                ctx,
+                "governor.horizon_cycles",
+                gr.horizon_cycles.unwrap_or(2),
+                1,
+                100,
+            )?,
+            tightening: check_range(
+                ctx,
+                "governor.tightening",
+                gr.tightening.unwrap_or(0.0),
+                0.0,
+                0.9,
+                false,
+            )?,
+        })
+    } else {
+        None
+    };
+    let free = FreeFlightParams {
+        mass,
+        initial,
+        gravity,
+        primer,
+    };
+    Ok(FlightModel {
+        dynamics,
+        free,
+        primer_lower,
+        primer_upper,
+        governor,
+    })
+}
+
+/// The `[wake]` section: every default comes from [`WakeParams::default`] (and
+/// [`default_shed_interval`] for the wake time step), so the core states each default once.
+fn validate_wake(
+    ctx: &str,
+    wk: &RawWake,
+    span: f64,
+    steps_per_cycle: usize,
+) -> Result<WakeParams, ConfigError> {
+    let d = WakeParams::default();
+    let mode = match wk.mode.unwrap_or(match d.mode {
+        WakeMode::Free => RawWakeMode::Free,
+        WakeMode::Prescribed => RawWakeMode::Prescribed,
+        WakeMode::Off => RawWakeMode::Off,
+    }) {
+        RawWakeMode::Free => WakeMode::Free,
+        RawWakeMode::Prescribed => WakeMode::Prescribed,
+        RawWakeMode::Off => WakeMode::Off,
+    };
+    let radius = check_range(
+        ctx,
+        "wake.core_radius",
+        wk.core_radius.unwrap_or(d.core.radius().unwrap_or(0.01)),
+        0.0,
+        span,
+        true,
+    )?;
+    let core = match wk.core_model.unwrap_or(RawCoreModel::LambOseen) {
+        RawCoreModel::LambOseen => CoreModel::LambOseen { radius },
+        RawCoreModel::Vatistas => CoreModel::Vatistas { radius },
+        RawCoreModel::None => CoreModel::None,
+    };
+    let age_limit = match (wk.max_age_cycles, wk.age_action) {
+        (None, None) => DEFAULT_FREEZE_AFTER_CYCLES.map(|a| AgeLimit::Freeze {
+            max_age_steps: ((a * steps_per_cycle as f64).round() as usize).max(1),
+        }),
+        (None, Some(RawAgeAction::None)) => None,
+        (Some(a), Some(RawAgeAction::None)) => {
+            return Err(ConfigError::invalid(
+                ctx,
+                "wake.max_age_cycles",
+                a,
+                "absent with wake.age_action = \"none\" (no age limit)",
+            ));
+        }
+        (None, Some(_)) => {
+            return Err(ConfigError::invalid(
+                ctx,
+                "wake.max_age_cycles",
+                "(missing)",
+                "set together with wake.age_action",
+            ));
+        }
+        (Some(a), action) => {
+            let a = check_range(ctx, "wake.max_age_cycles", a, 0.0, 1e4, true)?;
+            let max_age_steps = ((a * steps_per_cycle as f64).round() as usize).max(1);
+            Some(match action.unwrap_or(RawAgeAction::Freeze) {
+                RawAgeAction::Freeze => AgeLimit::Freeze { max_age_steps },
+                RawAgeAction::Drop => AgeLimit::Drop { max_age_steps },
+                RawAgeAction::None => unreachable!("handled above"),
+            })
+        }
+    };
+    let tree = match wk.tree_tolerance {
+        Some(tol) => TreecodeParams::with_tolerance(check_range(
+            ctx,
+            "wake.tree_tolerance",
+            tol,
+            0.0,
+            0.1,
+            true,
+        )?),
+        None => TreecodeParams::default(),
+    };
+    let summation = match wk.summation.unwrap_or(RawSummation::Auto) {
+        RawSummation::Auto => Summation::Auto {
+            min_interactions: AUTO_MIN_INTERACTIONS,
+            tree,
+        },
+        RawSummation::Direct => Summation::Direct,
+        RawSummation::Tree => Summation::Treecode(tree),
+    };
+    let shed_interval = check_int(
+        ctx,
+        "wake.shed_every_steps",
+        wk.shed_every_steps
+            .unwrap_or(default_shed_interval(steps_per_cycle) as i64),
+        1,
+        steps_per_cycle.max(1) as i64,
+    )?;
+    if !steps_per_cycle.is_multiple_of(shed_interval) {
+        return Err(ConfigError::invalid(
+            ctx,
+            "wake.shed_every_steps",
+            shed_interval,
+            format!("a divisor of the {steps_per_cycle} steps per cycle"),
+        ));
+    }
+    // δ: absent = the default growth (none for a core without radius); 0 = no growth.
+    let default_growth = d.core_growth.unwrap_or_default();
+    let delta = match wk.core_growth_delta {
+        None if core.radius().is_none() || d.core_growth.is_none() => None,
+        None => Some(default_growth.eddy_viscosity_factor),
+        Some(0.0) => None,
+        Some(v) => {
+            if core.radius().is_none() {
+                return Err(ConfigError::invalid(
+                    ctx,
+                    "wake.core_growth_delta",
+                    v,
+                    "0 (no growth) with core_model = \"none\" (no core to grow)",
+                ));
+            }
+            Some(check_range(
+                ctx,
+                "wake.core_growth_delta",
+                v,
+                1.0,
+                1e4,
+                false,
+            )?)
+        }
+    };
+    let kinematic_viscosity = check_range(
+        ctx,
+        "wake.kinematic_viscosity",
+        wk.kinematic_viscosity
+            .unwrap_or(default_growth.kinematic_viscosity),
+        0.0,
+        1e-2,
+        true,
+    )?;
+    let core_growth = delta.map(|eddy_viscosity_factor| CoreGrowth {
+        eddy_viscosity_factor,
+        kinematic_viscosity,
+    });
+    Ok(WakeParams {
+        core_growth,
+        shed_interval,
+        precision: match wk.precision.unwrap_or(match d.precision {
+            Precision::F64 => RawPrecision::F64,
+            Precision::F32 => RawPrecision::F32,
+        }) {
+            RawPrecision::F64 => Precision::F64,
+            RawPrecision::F32 => Precision::F32,
+        },
+        mode,
+        core,
+        age_limit,
+        summation,
+        symmetry: match wk.symmetry.unwrap_or(RawSymmetry::Auto) {
+            RawSymmetry::Auto => Symmetry::Auto,
+            RawSymmetry::Off => Symmetry::Off,
+        },
+        integrator: match wk.integrator {
+            None => d.integrator,
+            Some(RawIntegrator::AdamsBashforth2) => WakeIntegrator::AdamsBashforth2,
+            Some(RawIntegrator::RungeKutta3) => WakeIntegrator::RungeKutta3,
+            Some(RawIntegrator::RungeKutta4) => WakeIntegrator::RungeKutta4,
+        },
+        ring_circulation: match wk.ring_circulation {
+            None => d.ring_circulation,
+            Some(RawRingCirculation::MidInterval) => RingCirculation::MidInterval,
+            Some(RawRingCirculation::AtShedding) => RingCirculation::AtShedding,
+        },
     })
 }
