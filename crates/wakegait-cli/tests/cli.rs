@@ -184,11 +184,12 @@ fn missing_file_is_an_input_error() {
 
 #[test]
 fn numerical_failure_is_reported_with_step_and_exit_1() {
-    // A free wake of singular vortices (no core) at 10 steps per cycle rolls up into itself and
-    // blows up (the lifting line's integrator no longer has a step limit to exceed).
+    // A free wake of singular vortices (no core) moved by Adams–Bashforth 2 at 10 steps per
+    // cycle rolls up into itself and blows up (the lifting line's integrator no longer has a
+    // step limit to exceed).
     let (o, _) = run_case(
         "blowup",
-        "[solver]\nelements = 20\nsteps_per_cycle = 10\ncycles = 4\n[wake]\nmode = \"free\"\ncore_model = \"none\"\n[output]\nfigures = false\nvtk = false\n",
+        "[solver]\nelements = 20\nsteps_per_cycle = 10\ncycles = 4\n[wake]\nmode = \"free\"\ncore_model = \"none\"\nintegrator = \"adams-bashforth2\"\n[output]\nfigures = false\nvtk = false\n",
     );
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");

@@ -9,6 +9,8 @@
 //! `WAKEGAIT_WRITE_PIN=1 cargo test -p wakegait-core --test constrained_pin` on the code the
 //! pin protects. Regenerate it only when the wing pose itself changes (DESIGN.md §4), with the
 //! code of that change, never with the body-dynamics code (that would defeat the pin).
+//! Regenerated once for the lifting line's own changes (issue 9 items 6 and 8: the
+//! Rosenbrock-W integrator and the non-circulatory pitching couple change the loads by design).
 
 mod common;
 

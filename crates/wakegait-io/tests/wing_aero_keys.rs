@@ -66,13 +66,13 @@ fn out_of_range_values_name_the_field_and_range() {
             "density = 2500.0",
             "",
             "flight.density",
-            "0 < flight.density <= 2000",
+            "0 <= flight.density <= 2000",
         ),
         (
-            "density = 0.0",
+            "density = -1.0",
             "",
             "flight.density",
-            "0 < flight.density <= 2000",
+            "0 <= flight.density <= 2000",
         ),
     ] {
         match parse_cases(&case(flight, wing)) {
