@@ -102,6 +102,10 @@ pub struct AeroParams {
     pub added_mass: bool,
     /// Profile drag coefficient C_d0 (≥ 0; 0 = inviscid).
     pub profile_drag: f64,
+    /// Include the non-circulatory pitching couple (with `added_mass`; default true). The
+    /// free-flight loads of [`crate::dynamics`] do not include it (nor the profile drag) yet,
+    /// and the trim model of [`crate::trim`] switches it off to predict that plant.
+    pub pitching_couple: bool,
     /// Lower bound on U_i [m/s] (a wing section moving edgewise at zero airspeed).
     pub min_airspeed: f64,
 }
@@ -114,6 +118,7 @@ impl Default for AeroParams {
             wagner: WagnerCoefficients::default(),
             added_mass: true,
             profile_drag: 0.0,
+            pitching_couple: true,
             min_airspeed: 0.05,
         }
     }
@@ -322,7 +327,7 @@ impl LiftingLine {
 impl LiftingLine {
     /// Non-circulatory pitching couple of element `i` [N·m] (module documentation) for the
     /// chordwise airspeed U_i, the normal-velocity gradient g_i = 2 (w_¾ − w_mid) [m/s] and its
-    /// rate ġ_i [m/s²]; zero without added mass.
+    /// rate ġ_i [m/s²]; zero without added mass or with `pitching_couple` off.
     pub fn element_couple(
         &self,
         i: usize,
@@ -331,7 +336,7 @@ impl LiftingLine {
         gradient_rate: f64,
         e_span: &V3,
     ) -> V3 {
-        if !self.params.added_mass {
+        if !(self.params.added_mass && self.params.pitching_couple) {
             return V3::zeros();
         }
         let b = 0.5 * self.chord[i];

@@ -743,18 +743,9 @@ fn loads(
     out: &AeroOutputs,
     input: &AeroInput,
     dt: f64,
-    accel_cache: &mut Option<Vec<(f64, f64)>>,
+    accel_cache: &mut Option<Vec<f64>>,
 ) -> Result<StepRecord, NumericalError> {
-    // dw_mid/dt and the rate of g = 2 (w_¾ − w_mid) (added mass and the non-circulatory
-    // pitching couple, crate::aero), as in the constrained record.
-    let normal = |s: &WingState, i: usize| {
-        let w_mid = s.vrel_mid_chord[i].dot(&s.normal[i]);
-        (
-            w_mid,
-            2.0 * (s.vrel_three_quarter_chord[i].dot(&s.normal[i]) - w_mid),
-        )
-    };
-    let rates_nc = if let Some(a) = accel_cache.take() {
+    let accel = if let Some(a) = accel_cache.take() {
         a
     } else if ll.params.added_mass && ll.params.density > 0.0 {
         let h = 1e-4 * dt;
@@ -765,38 +756,28 @@ fn loads(
         kin.evaluate_with_body(ws.t - h, Detail::Elements, &bm, &mut wm)?;
         (0..ll.n)
             .map(|i| {
-                let ((mp, gp), (mm, gm)) = (normal(&wp, i), normal(&wm, i));
-                ((mp - mm) / (2.0 * h), (gp - gm) / (2.0 * h))
+                (wp.vrel_mid_chord[i].dot(&wp.normal[i]) - wm.vrel_mid_chord[i].dot(&wm.normal[i]))
+                    / (2.0 * h)
             })
             .collect()
     } else {
-        vec![(0.0, 0.0); ll.n]
+        vec![0.0; ll.n]
     };
     let mut force = V3::zeros();
     let mut moment = V3::zeros();
-    *accel_cache = Some(rates_nc.clone());
+    *accel_cache = Some(accel.clone());
     for i in 0..ll.n {
-        let (accel, gradient_rate) = rates_nc[i];
         let f = ll.element_force(
             i,
             input.airspeed[i],
             out.lift_coefficient[i],
             &ws.vrel_quarter_chord[i],
             (&ws.e_chord[i], &ws.e_span[i], &ws.normal[i]),
-            accel,
+            accel[i],
         );
-        let drag = ll.element_profile_drag(i, &ws.vrel_quarter_chord[i], &ws.e_span[i]);
-        let couple = ll.element_couple(
-            i,
-            input.airspeed[i],
-            normal(ws, i).1,
-            gradient_rate,
-            &ws.e_span[i],
-        );
-        force += f.circulatory + f.added_mass + drag;
-        moment += (ws.quarter_chord[i] - ws.body_position).cross(&(f.circulatory + drag))
-            + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass)
-            + couple;
+        force += f.circulatory + f.added_mass;
+        moment += (ws.quarter_chord[i] - ws.body_position).cross(&f.circulatory)
+            + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass);
     }
     Ok(StepRecord {
         step,
