@@ -51,6 +51,16 @@
 //!
 //! The mean-chord constraint and the planform functions are per wing (r ∈ [0, l]); the body
 //! elements carry the root chord `c(0)`, so the lifting line's area is `2 c̄ l + c(0) g`.
+//!
+//! **Pitch (feathering) axis** ([`PitchAxis`]): the feathering rotation α_f turns each segment
+//! about a straight spanwise line `x = x_a` of the flat planform (parallel to the segment's
+//! spanwise axis; see [`crate::kinematics`]). [`PitchAxis::SegmentAxis`] (default) is `x_a = 0`:
+//! the leading-edge spar of the rectangular wing and of the armwing's proximal segment (the
+//! swept hand wing's leading edge lies behind it), the quarter-chord line of the elliptic wing.
+//! [`PitchAxis::ChordFraction`]`(f)` puts it at the fraction `f` of the **root** chord behind
+//! the root leading edge, `x_a = x_le(0) − f c(0)`: on a straight rectangular wing that is `f`
+//! of every chord (f = 0 leading edge, ¼ quarter chord, ½ mid-chord); on a tapered or swept wing
+//! the line is straight, so it sits at other fractions of the outboard chords.
 
 use std::f64::consts::PI;
 
@@ -115,6 +125,18 @@ pub enum Planform {
     Elliptic,
 }
 
+/// Where the feathering axis lies (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum PitchAxis {
+    /// The flat-segment spanwise axis x = 0 (leading edge of the rectangular wing and the
+    /// armwing's proximal segment, quarter chord of the elliptic wing).
+    #[default]
+    SegmentAxis,
+    /// At this fraction of the root chord behind the root leading edge (0 ≤ f ≤ 1), a straight
+    /// line parallel to the span.
+    ChordFraction(f64),
+}
+
 /// Parameters of the wing pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WingParams {
@@ -127,6 +149,8 @@ pub struct WingParams {
     pub planform: Planform,
     /// Shoulder and humerus geometry, which sets the body gap (see the module docs).
     pub mount: Mount,
+    /// Feathering axis (default: the flat-segment axis x = 0).
+    pub pitch_axis: PitchAxis,
 }
 
 impl Default for WingParams {
@@ -139,6 +163,7 @@ impl Default for WingParams {
             proximal_span: 0.05,
             planform: Planform::Rectangular,
             mount: Mount::Aerobat,
+            pitch_axis: PitchAxis::SegmentAxis,
         }
     }
 }
@@ -207,8 +232,12 @@ impl Wing {
             proximal_span,
             planform,
             mount,
+            pitch_axis,
         } = params;
         ParamError::check_positive("wing.span", span)?;
+        if let PitchAxis::ChordFraction(f) = pitch_axis {
+            ParamError::check_range("wing.pitch_axis", f, 0.0, 1.0)?;
+        }
         ParamError::check_positive("wing.mean_chord", mean_chord)?;
         let root_gap = mount.root_gap();
         if let Mount::Straight { body_gap } = mount
@@ -277,6 +306,15 @@ impl Wing {
             proximal_chord,
             tip_chord,
         })
+    }
+
+    /// Chordwise position x_a of the feathering axis in flat-segment coordinates \[m\]
+    /// (positive forward; see [`PitchAxis`]).
+    pub fn pitch_axis_x(&self) -> f64 {
+        match self.params.pitch_axis {
+            PitchAxis::SegmentAxis => 0.0,
+            PitchAxis::ChordFraction(f) => self.section(0.0, Side::Left).x_at(f),
+        }
     }
 
     /// The section at span coordinate `r ∈ [0, l]` of the wing on `side`.

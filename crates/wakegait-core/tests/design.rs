@@ -42,6 +42,7 @@ fn case(elements: usize, steps_per_cycle: usize, cycles: usize, mode: WakeMode) 
                 distal_sweep: 0.0,
             },
             mount: Mount::Aerobat,
+            pitch_axis: Default::default(),
         },
         gait: GaitParams::symmetric(2.0, 0.0, Morphing::ThreeAxes(presets::three_axes())),
         body: BodyParams::default(),

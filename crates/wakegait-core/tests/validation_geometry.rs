@@ -19,6 +19,7 @@ fn armwing(c_p: f64, sweep_deg: f64) -> WingParams {
             distal_sweep: sweep_deg.to_radians(),
         },
         mount: Mount::CENTRE_LINE,
+        pitch_axis: Default::default(),
     }
 }
 

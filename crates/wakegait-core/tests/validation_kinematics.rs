@@ -62,6 +62,7 @@ fn analytic_velocities_match_finite_differences_of_positions() {
             distal_sweep: 20f64.to_radians(),
         },
         mount: Mount::Aerobat,
+        pitch_axis: Default::default(),
     })
     .unwrap();
     let elements = BladeElements::new(&wing, 12).unwrap();
