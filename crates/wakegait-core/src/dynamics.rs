@@ -765,6 +765,7 @@ fn loads(
     };
     let mut force = V3::zeros();
     let mut moment = V3::zeros();
+    let mut aero_power = 0.0;
     *accel_cache = Some(accel.clone());
     for i in 0..ll.n {
         let f = ll.element_force(
@@ -778,7 +779,11 @@ fn loads(
         force += f.circulatory + f.added_mass;
         moment += (ws.quarter_chord[i] - ws.body_position).cross(&f.circulatory)
             + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass);
+        aero_power +=
+            f.circulatory.dot(&ws.vrel_quarter_chord[i]) + f.added_mass.dot(&ws.vrel_mid_chord[i]);
     }
+    // Relative to the body's rigid motion (StepRecord::aero_power): + F·ṗ_b + M_b·ω.
+    aero_power += force.dot(&body.velocity) + moment.dot(&(body.attitude * body.angular_velocity));
     Ok(StepRecord {
         step,
         t: ws.t,
@@ -791,6 +796,7 @@ fn loads(
         moment,
         gamma: out.gamma.clone(),
         lift_coefficient: out.lift_coefficient.clone(),
+        aero_power,
     })
 }
 

@@ -96,6 +96,16 @@ pub struct StepRecord {
     /// Left wing tip (quarter chord) and its velocity in the body frame \[m\], [m/s].
     pub left_tip: V3,
     pub left_tip_velocity: V3,
+    /// Aerodynamic power of the flapping motion \[W\] (DESIGN.md §12): P = −Σ F_i·(v_i − v_ref)
+    /// over the element forces at their points of action (circulatory and profile drag at the
+    /// quarter chord, added mass at mid-chord; v_i = −V_rel the point's inertial velocity), plus
+    /// −M_i α̇_i of the non-circulatory couple with the section's nose-up pitch rate relative
+    /// to the air α̇_i = g_i/b_i (g = 2 (w_¾ − w_mid), b = c/2). The reference motion v_ref is
+    /// uniform flight at the flight speed U (constrained mode: a prescribed heave counts as
+    /// flapping motion) or the body's rigid motion (free flight). With it the propulsive
+    /// efficiency is η = T̄U/P̄ (Garrick 1936; `tests/validation_power.rs`); −Σ F_i·v_i itself,
+    /// the power left in the wake, is P − T U.
+    pub aero_power: f64,
 }
 
 /// Wing and wake at one saved step.
@@ -141,6 +151,12 @@ impl SimulationResult {
     pub fn last_cycle(&self, steps_per_cycle: usize) -> &[StepRecord] {
         let n = self.records.len();
         &self.records[n.saturating_sub(steps_per_cycle)..]
+    }
+
+    /// Mean aerodynamic power over the last cycle \[W\] (see [`StepRecord::aero_power`]).
+    pub fn mean_power_last_cycle(&self, steps_per_cycle: usize) -> f64 {
+        let r = self.last_cycle(steps_per_cycle);
+        r.iter().map(|x| x.aero_power).sum::<f64>() / r.len().max(1) as f64
     }
 
     /// Mean force over the last cycle \[N\].
@@ -571,6 +587,7 @@ fn record(
     };
     let mut force = V3::zeros();
     let mut moment = V3::zeros();
+    let mut aero_power = 0.0;
     for i in 0..ll.n {
         let (accel, gradient_rate) = rates[i];
         let f = ll.element_force(
@@ -593,7 +610,13 @@ fn record(
         moment += (ws.quarter_chord[i] - ws.body_position).cross(&(f.circulatory + drag))
             + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass)
             + couple;
+        let pitch_rate = normal(ws, i).1 / (0.5 * ll.chord[i]);
+        aero_power += (f.circulatory + drag).dot(&ws.vrel_quarter_chord[i])
+            + f.added_mass.dot(&ws.vrel_mid_chord[i])
+            + couple.dot(&ws.e_span[i]) * pitch_rate;
     }
+    // Relative to uniform flight at U along +x (StepRecord::aero_power).
+    aero_power += force.x * kin.body.speed;
     Ok(StepRecord {
         step,
         t: ws.t,
@@ -606,6 +629,7 @@ fn record(
         lift_coefficient: out.lift_coefficient.clone(),
         left_tip: ws.left_tip,
         left_tip_velocity: ws.left_tip_velocity,
+        aero_power,
     })
 }
 

@@ -91,6 +91,11 @@ pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Valu
     let mean = r.mean_force_last_cycle(case.steps_per_cycle);
     let area = r.reference_area();
     let q = 0.5 * case.params.aero.density * case.params.body.speed.powi(2);
+    // DESIGN.md §12: cycle-mean power the wing gives the air, η = T̄U/P̄, L̄/P̄ (null when
+    // P̄ ≤ 0, e.g. a wing extracting energy from the air).
+    let power = r.mean_power_last_cycle(case.steps_per_cycle);
+    let efficiency = (power > 0.0).then(|| mean.x * case.params.body.speed / power);
+    let lift_per_power = (power > 0.0).then(|| mean.z / power);
     let (planform, c_p, sweep_deg) = match case.params.wing.planform {
         Planform::Armwing {
             proximal_chord,
@@ -106,6 +111,9 @@ pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Valu
         "mean_thrust_N": mean.x,
         "mean_side_force_N": mean.y,
         "mean_lift_coefficient": mean.z / (q * area),
+        "mean_aero_power_W": power,
+        "propulsive_efficiency": efficiency,
+        "lift_per_power_N_per_W": lift_per_power,
         "mean_thrust_coefficient": mean.x / (q * area),
         "elements": r.elements.n,
         "steps": r.records.len() - 1,
