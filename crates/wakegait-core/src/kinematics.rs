@@ -298,6 +298,9 @@ pub mod presets {
     }
 }
 
+/// Flapping frequency of the paper case f = 2 Hz (DESIGN.md §1), the default of a case file.
+pub const DEFAULT_FREQUENCY: f64 = 2.0;
+
 /// The gait: frequency, phase offset and each wing's morphing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaitParams {

@@ -32,6 +32,13 @@ use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, 
 use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
 use crate::wake_step::{WakeStepper, uses_stages};
 
+/// Default blade elements over the whole span (the paper case, DESIGN.md §11).
+pub const DEFAULT_ELEMENTS: usize = 40;
+/// Default output steps per gait cycle (DESIGN.md §11).
+pub const DEFAULT_STEPS_PER_CYCLE: usize = 100;
+/// Default number of gait cycles (DESIGN.md §11; the first two are the transient).
+pub const DEFAULT_CYCLES: usize = 3;
+
 /// Time discretization.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverParams {
