@@ -10,7 +10,7 @@ pub struct RawFlight {
     pub density: Option<f64>,
     pub body_pitch_deg: Option<f64>,
     pub heave_amplitude: Option<f64>,
-    /// Body dynamics: "constrained" (default) or "free" (see [`validate_body`]).
+    /// Body dynamics: "constrained" (default) or "free" (see [`super::validate_body`]).
     pub dynamics: Option<RawDynamics>,
     pub roll_deg: Option<f64>,
     pub yaw_deg: Option<f64>,
@@ -233,7 +233,7 @@ pub enum RawDynamics {
     Free,
 }
 
-/// `[body]`: mass properties (DESIGN.md §8; defaults [`MassProperties::aerobat`]).
+/// `[body]`: mass properties (DESIGN.md §8; defaults [`wakegait_core::dynamics::MassProperties::aerobat`]).
 #[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct RawBody {
