@@ -66,7 +66,7 @@ fn io_err(what: &Path) -> impl Fn(std::io::Error) -> Failure + '_ {
 }
 
 /// What the target is made from, after validation.
-enum TargetInput {
+pub enum TargetInput {
     Points(WakeStructure, ColumnSpacing),
     Case(Box<Case>),
     Bat,
@@ -102,55 +102,8 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
         )));
     }
     let columns = case.params.solver.elements + 1;
-    let mut base = case.params.clone();
-    base.snapshot_steps.clear();
-    base.aero.added_mass = false;
-    let target_input = match &cfg.target {
-        TargetSpec::File { path, spacing } => {
-            TargetInput::Points(design_config::read_wake_points(path)?, *spacing)
-        }
-        TargetSpec::Case { path, name } => {
-            let mut cs = config::load_cases(path).map_err(|e| {
-                Failure::Input(format!(
-                    "design.target = {{ case = \"{}\" }}: {e}",
-                    path.display()
-                ))
-            })?;
-            let picked = match name {
-                Some(n) => cs.iter().position(|c| &c.name == n).ok_or_else(|| {
-                    Failure::Input(format!(
-                        "design.target.name = \"{n}\": allowed one of the cases of {}: {}",
-                        path.display(),
-                        cs.iter()
-                            .map(|c| c.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ))
-                })?,
-                None if cs.len() == 1 => 0,
-                None => {
-                    return Err(Failure::Input(format!(
-                        "design.target: {} has {} cases: add name = \"…\" (one of {})",
-                        path.display(),
-                        cs.len(),
-                        cs.iter()
-                            .map(|c| c.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )));
-                }
-            };
-            let t = cs.swap_remove(picked);
-            if t.params.wake.mode == WakeMode::Off || t.params.solver.steps < t.steps_per_cycle {
-                return Err(Failure::Input(format!(
-                    "design.target case \"{}\": needs a wake (wake.mode \"free\" or \"prescribed\") and at least one full cycle",
-                    t.name
-                )));
-            }
-            TargetInput::Case(Box::new(t))
-        }
-        TargetSpec::BatReference => TargetInput::Bat,
-    };
+    let base = design_base(case);
+    let target_input = target_input(&cfg.target)?;
     let log_path = out.join(LOG);
     let input_path = out.join(INPUT);
     let names = cfg.space.names();
@@ -331,8 +284,67 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
     Ok(())
 }
 
+/// The case as the design evaluates it: no snapshots, no added mass (it changes the loads, not
+/// the circulation or the wake).
+pub fn design_base(case: &Case) -> CaseParams {
+    let mut base = case.params.clone();
+    base.snapshot_steps.clear();
+    base.aero.added_mass = false;
+    base
+}
+
+/// Reads and checks what the target is made from (the file, or the other case file).
+pub fn target_input(target: &TargetSpec) -> Result<TargetInput, Failure> {
+    Ok(match target {
+        TargetSpec::File { path, spacing } => {
+            TargetInput::Points(design_config::read_wake_points(path)?, *spacing)
+        }
+        TargetSpec::Case { path, name } => {
+            let mut cs = config::load_cases(path).map_err(|e| {
+                Failure::Input(format!(
+                    "design.target = {{ case = \"{}\" }}: {e}",
+                    path.display()
+                ))
+            })?;
+            let picked = match name {
+                Some(n) => cs.iter().position(|c| &c.name == n).ok_or_else(|| {
+                    Failure::Input(format!(
+                        "design.target.name = \"{n}\": allowed one of the cases of {}: {}",
+                        path.display(),
+                        cs.iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ))
+                })?,
+                None if cs.len() == 1 => 0,
+                None => {
+                    return Err(Failure::Input(format!(
+                        "design.target: {} has {} cases: add name = \"…\" (one of {})",
+                        path.display(),
+                        cs.len(),
+                        cs.iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )));
+                }
+            };
+            let t = cs.swap_remove(picked);
+            if t.params.wake.mode == WakeMode::Off || t.params.solver.steps < t.steps_per_cycle {
+                return Err(Failure::Input(format!(
+                    "design.target case \"{}\": needs a wake (wake.mode \"free\" or \"prescribed\") and at least one full cycle",
+                    t.name
+                )));
+            }
+            TargetInput::Case(Box::new(t))
+        }
+        TargetSpec::BatReference => TargetInput::Bat,
+    })
+}
+
 /// The wake structure of a case's last cycle.
-fn wake_of(p: &CaseParams, spc: usize) -> Result<WakeStructure, SimError> {
+pub fn wake_of(p: &CaseParams, spc: usize) -> Result<WakeStructure, SimError> {
     let r = simulate(p, &mut |_| {})?;
     Ok(WakeStructure::from_wake(
         &r.final_wake,
@@ -341,8 +353,8 @@ fn wake_of(p: &CaseParams, spc: usize) -> Result<WakeStructure, SimError> {
     ))
 }
 
-/// One design evaluation: apply, simulate, compare.
-fn evaluate(
+/// One design evaluation: apply, simulate, compare (the objective of every search method).
+pub fn evaluate(
     space: &DesignSpace,
     base: &CaseParams,
     target: &WakeStructure,
@@ -367,7 +379,7 @@ fn evaluate(
 }
 
 /// W_d on the design layout, plus the bat reference numbers if used.
-fn build_target(
+pub fn build_target(
     input: TargetInput,
     base: &CaseParams,
     spc: usize,

@@ -2,18 +2,12 @@
 //! core, and writes files and figures. Exit codes: 0 success, 2 invalid input (nothing
 //! written), 1 numerical or I/O failure.
 
-mod bench;
-mod design;
-mod figures;
-mod post;
-mod run;
-
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use wakegait_io::config::{self, ConfigError};
-
+use wakegait_cli::{Failure, bench, check, design, run};
+use wakegait_io::config;
 #[derive(Parser)]
 #[command(
     name = "wakegait",
@@ -60,46 +54,6 @@ enum Command {
         #[arg(long)]
         quick: bool,
     },
-}
-
-/// An error with its exit code.
-pub enum Failure {
-    /// Invalid input: exit code 2.
-    Input(String),
-    /// Numerical or I/O failure: exit code 1.
-    Run(String),
-}
-
-impl From<ConfigError> for Failure {
-    fn from(e: ConfigError) -> Self {
-        Failure::Input(e.to_string())
-    }
-}
-
-/// `wakegait check`: validate every case, and the `[design]` section where there is one.
-fn check(path: &std::path::Path) -> Result<(), Failure> {
-    let cases = config::load_cases(path)?;
-    let base_dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    for c in &cases {
-        let design = if c.design.is_some() {
-            wakegait_io::design_config::parse_design(c, base_dir)?;
-            ", [design] ok"
-        } else {
-            ""
-        };
-        println!(
-            "{}: ok ({} morphing, {} elements, {} steps, {:.2} cycles{design})",
-            c.name,
-            c.morphing_name,
-            c.params.solver.elements,
-            c.params.solver.steps,
-            c.cycles()
-        );
-    }
-    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use serde_json::json;
+use serde_json::{Value, json};
 use wakegait_core::simulation::{SimulationResult, simulate};
 use wakegait_core::wake::{WakeMode, WakeStructure};
 use wakegait_io::atomic::write_atomic;
@@ -37,12 +37,36 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         Some(p) => config::load_cases(p)?,
         None => config::parse_cases(config::DEFAULT_CASE_TOML)?,
     };
+    run_cases(&cases, Some(out), true)?;
+    Ok(())
+}
+
+/// One simulated case: its checked input, the result, the wake structure W of the last cycle
+/// (`None` without a wake) and its `summary.json` entry.
+pub struct CaseRun {
+    pub case: Case,
+    pub result: SimulationResult,
+    pub wake: Option<WakeStructure>,
+    pub summary: Value,
+}
+
+/// Simulates `cases` in order. With `out`, writes everything `wakegait run` writes (case
+/// folders, figures, `summary.json`); without it writes nothing and skips the figures and
+/// their post-processing (so `omega_x_100_volume_m3` is absent and `postprocessing_time_s` is
+/// 0). `progress` shows the progress bars on stderr.
+pub fn run_cases(
+    cases: &[Case],
+    out: Option<&Path>,
+    progress: bool,
+) -> Result<Vec<CaseRun>, Failure> {
+    let mut runs = Vec::new();
     let mut summaries = Vec::new();
     let mut comparison = Vec::new();
     for (k, case) in cases.iter().enumerate() {
         let started = Instant::now();
         let mut case = case.clone();
-        let phases = if case.output.figures && case.params.wake.mode != WakeMode::Off {
+        let figures_on = out.is_some() && case.output.figures;
+        let phases = if figures_on && case.params.wake.mode != WakeMode::Off {
             post::figure_phases(&case)
         } else {
             vec![]
@@ -53,9 +77,8 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         case.params.snapshot_steps.sort_unstable();
         case.params.snapshot_steps.dedup();
         let case = &case;
-        let result = simulate_with_progress(case, k, cases.len())?;
+        let result = simulate_with_progress(case, k, cases.len(), progress)?;
         let sim_time = started.elapsed().as_secs_f64();
-        let dir = out.join(&case.name);
         let wake = (case.params.wake.mode != WakeMode::Off).then(|| {
             WakeStructure::from_wake(
                 &result.final_wake,
@@ -63,13 +86,16 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
                 case.steps_per_cycle,
             )
         });
-        results::write_case_tables(&dir, &result, wake.as_ref()).map_err(io_err(&dir))?;
-        if case.output.vtk && case.params.wake.mode != WakeMode::Off {
-            results::write_vtk_series(&dir.join("wake"), &result).map_err(io_err(&dir))?;
+        let dir = out.map(|o| o.join(&case.name)).unwrap_or_default();
+        if out.is_some() {
+            results::write_case_tables(&dir, &result, wake.as_ref()).map_err(io_err(&dir))?;
+            if case.output.vtk && case.params.wake.mode != WakeMode::Off {
+                results::write_vtk_series(&dir.join("wake"), &result).map_err(io_err(&dir))?;
+            }
         }
         let strengths = vortex_strengths(result.last_cycle(case.steps_per_cycle));
         let mut post_time = 0.0;
-        if case.output.figures {
+        if figures_on {
             let t = Instant::now();
             figures::write_case_figures(&dir.join("figures"), case, &result)?;
             if !phases.is_empty() {
@@ -100,8 +126,17 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
         if let Some((_, p, _, _)) = comparison.last().filter(|c| c.0 == case.name) {
             summary["omega_x_100_volume_m3"] = json!(p.omega_volume_100);
         }
-        summaries.push(summary);
+        summaries.push(summary.clone());
+        runs.push(CaseRun {
+            case: case.clone(),
+            result,
+            wake,
+            summary,
+        });
     }
+    let Some(out) = out else {
+        return Ok(runs);
+    };
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     if comparison.len() > 1 {
         figures::write_comparison(out, &comparison)?;
@@ -111,15 +146,20 @@ pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
     let path = out.join("summary.json");
     write_atomic(&path, text.as_bytes()).map_err(io_err(&path))?;
     eprintln!("wrote {} case(s) to {}", cases.len(), out.display());
-    Ok(())
+    Ok(runs)
 }
 
 fn simulate_with_progress(
     case: &Case,
     index: usize,
     count: usize,
+    progress: bool,
 ) -> Result<SimulationResult, Failure> {
-    let bar = ProgressBar::new(case.params.solver.steps as u64);
+    let bar = if progress {
+        ProgressBar::new(case.params.solver.steps as u64)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
         ProgressStyle::with_template("{prefix:>24} [{bar:30}] {pos}/{len} steps {msg} ({elapsed})")
             .unwrap_or_else(|_| ProgressStyle::default_bar())

@@ -164,6 +164,85 @@ fn allowed_range(v: DesignVariable, case: &Case) -> (f64, f64, bool) {
     }
 }
 
+/// One design point for `case`: `values` = `{ name = value }` (interface units, the names of
+/// `[design.variables]`) and `target` (a `design.target` value; `None`: the case's own
+/// `design.target`). Checks names and values like a search does (a value must lie in the
+/// variable's allowed range) and returns the design configuration (its search options are the
+/// defaults and unused) with the design vector in the space's canonical order.
+pub fn parse_design_point(
+    case: &Case,
+    values: &toml::Table,
+    target: Option<toml::Value>,
+    base_dir: &Path,
+) -> Result<(DesignConfig, Vec<f64>), ConfigError> {
+    let mut variables = toml::Table::new();
+    let mut chosen = Vec::new();
+    for (name, value) in values {
+        let field = format!("design.variables.{name}");
+        let variable = DesignVariable::from_name(name).ok_or_else(|| {
+            let names: Vec<String> = DesignVariable::all().iter().map(|v| v.name()).collect();
+            invalid(
+                &field,
+                "(unknown variable)",
+                format!("one of {}", names.join(", ")),
+            )
+        })?;
+        let Some(v) = number(value).filter(|v| v.is_finite()) else {
+            return Err(invalid(&field, value, "a finite number"));
+        };
+        let (lo, hi, open) = allowed_range(variable, case);
+        let low_ok = if open { v > lo } else { v >= lo };
+        if !(low_ok && v <= hi) {
+            let op = if open { "<" } else { "<=" };
+            return Err(invalid(
+                &field,
+                v,
+                format!("{lo} {op} value <= {hi} [{}]", variable.unit()),
+            ));
+        }
+        // Bounds only for the checks of `parse_design`; the point itself is `v`.
+        let bounds = if v < hi { [v, hi] } else { [lo, v] };
+        variables.insert(
+            name.clone(),
+            toml::Value::Array(bounds.iter().map(|b| toml::Value::Float(*b)).collect()),
+        );
+        chosen.push((variable, v));
+    }
+    let mut table = toml::Table::new();
+    let own = case.design.as_ref();
+    match target {
+        Some(t) => {
+            table.insert("target".into(), t);
+        }
+        None => {
+            for key in ["target", "target_columns"] {
+                if let Some(v) = own.and_then(|d| d.get(key)) {
+                    table.insert(key.into(), v.clone());
+                }
+            }
+        }
+    }
+    table.insert("variables".into(), toml::Value::Table(variables));
+    let point_case = Case {
+        design: Some(table),
+        ..case.clone()
+    };
+    let cfg = parse_design(&point_case, base_dir)?;
+    let x = cfg
+        .space
+        .bounds()
+        .iter()
+        .map(|b| {
+            chosen
+                .iter()
+                .find(|(v, _)| *v == b.variable)
+                .map(|(_, x)| *x)
+                .unwrap_or(b.lower)
+        })
+        .collect();
+    Ok((cfg, x))
+}
+
 /// Checks `case.design` against the case and returns the design configuration. Relative target
 /// paths are resolved against `base_dir` (the case file's folder).
 pub fn parse_design(case: &Case, base_dir: &Path) -> Result<DesignConfig, ConfigError> {
