@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use wakegait_cli::{Failure, bench, check, design, run};
+use wakegait_cli::{Failure, bench, check, design, run, viewer};
 use wakegait_io::config;
 #[derive(Parser)]
 #[command(
@@ -28,6 +28,15 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Also write the browser viewer OUT/viewer/index.html.
+        #[arg(long)]
+        view: bool,
+    },
+    /// Write the browser viewer DIR/viewer/index.html for the run folder DIR (needs the VTK
+    /// files: output.vtk = true).
+    View {
+        /// A folder written by `wakegait run`.
+        dir: PathBuf,
     },
     /// Print the built-in case file, commented, ready to edit.
     Config {
@@ -56,13 +65,28 @@ enum Command {
     },
 }
 
+/// `wakegait view DIR`.
+fn view_dir(dir: &std::path::Path) -> Result<(), Failure> {
+    let v = viewer::write_viewer(dir)?;
+    let cases: Vec<String> = v
+        .cases
+        .iter()
+        .map(|(n, s)| format!("{n} ({s} steps)"))
+        .collect();
+    eprintln!("wrote {} ({})", v.index.display(), cases.join(", "));
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command.unwrap_or(Command::Run {
         case: None,
         out: PathBuf::from("out"),
+        view: false,
     }) {
-        Command::Run { case, out } => run::run(case.as_deref(), &out),
+        Command::Run { case, out, view } => run::run(case.as_deref(), &out)
+            .and_then(|()| if view { view_dir(&out) } else { Ok(()) }),
+        Command::View { dir } => view_dir(&dir),
         Command::Config { print_default } => {
             if print_default {
                 print!("{}", config::DEFAULT_CASE_TOML);
