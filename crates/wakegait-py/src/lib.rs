@@ -6,7 +6,7 @@
 //! numbers the CSV files print, and the summary is the same `serde_json::Value` the CLI writes
 //! to `summary.json`, keys added there appear here); `design_cost` and the sweep call
 //! [`wakegait_cli::design::evaluate`], the objective of `wakegait design` (DESIGN.md §9:
-//! J = mean over wake points of |W − W_d|² [m²]), on the target built by
+//! J = mean over wake points of |W − W_d|² \[m²\]), on the target built by
 //! [`wakegait_cli::design::build_target`]. Simulations run with the GIL released
 //! (`Python::detach`).
 //!
@@ -125,7 +125,7 @@ fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// W as `(rows, cols, 3)` points [m] and `(rows, cols)` ring Γ [m²/s] (NaN where no ring).
+/// W as `(rows, cols, 3)` points \[m\] and `(rows, cols)` ring Γ \[m²/s\] (NaN where no ring).
 fn wake_arrays<'py>(
     py: Python<'py>,
     w: &WakeStructure,
