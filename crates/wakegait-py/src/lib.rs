@@ -28,9 +28,11 @@ use wakegait_cli::Failure;
 use wakegait_cli::design::{build_target, design_base, evaluate, target_input};
 use wakegait_core::design::{self as core_design, Evaluation, Method};
 use wakegait_core::kinematics::V3;
+use wakegait_core::simulation::StepRecord;
 use wakegait_core::wake::{WakeMode, WakeStructure};
 use wakegait_io::config::{self, Case};
 use wakegait_io::design_config::{self, DesignConfig};
+use wakegait_io::results;
 
 create_exception!(
     _native,
@@ -138,6 +140,55 @@ fn wake_arrays<'py>(
     ))
 }
 
+/// The value of CSV column `name` at `rec`, exactly (before the CSV's rounding), for the
+/// columns known here; `None` for others.
+fn exact(name: &str, rec: &StepRecord) -> Option<f64> {
+    let (f, m, l, q) = (rec.force, rec.moment, rec.left, rec.right);
+    Some(match name {
+        "t" => rec.t,
+        "fx" | "thrust" => f.x,
+        "fy" => f.y,
+        "fz" | "lift" => f.z,
+        "mx" => m.x,
+        "my" => m.y,
+        "mz" => m.z,
+        "phase_deg" => rec.phase.to_degrees(),
+        "humerus_deg" => l.humerus.to_degrees(),
+        "radius_deg" => l.radius.to_degrees(),
+        "sweep_deg" => l.sweep.to_degrees(),
+        "pitch_deg" => l.pitch.to_degrees(),
+        "right_humerus_deg" => q.humerus.to_degrees(),
+        "right_radius_deg" => q.radius.to_degrees(),
+        "right_sweep_deg" => q.sweep.to_degrees(),
+        "right_pitch_deg" => q.pitch.to_degrees(),
+        "tip_x" => rec.left_tip.x,
+        "tip_y" => rec.left_tip.y,
+        "tip_z" => rec.left_tip.z,
+        _ => return None,
+    })
+}
+
+/// A per-step CSV table of the CLI (`forces.csv`, `kinematics.csv`) as its column names and a
+/// row-major `(steps, columns)` array: the exact values for the known columns, the CSV's
+/// printed values for columns added since (so new columns appear without a change here).
+fn table(text: &str, records: &[StepRecord]) -> (Vec<String>, Vec<f64>) {
+    let mut lines = text.lines();
+    let columns: Vec<String> = lines
+        .next()
+        .unwrap_or_default()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let mut values = Vec::with_capacity(columns.len() * records.len());
+    for (rec, line) in records.iter().zip(lines) {
+        for (name, cell) in columns.iter().zip(line.split(',')) {
+            values
+                .push(exact(name, rec).unwrap_or_else(|| cell.trim().parse().unwrap_or(f64::NAN)));
+        }
+    }
+    (columns, values)
+}
+
 /// Simulates every case of the source; with `out`, writes the CLI's folder.
 #[pyfunction]
 #[pyo3(signature = (source, kind, out=None, progress=false))]
@@ -161,16 +212,15 @@ fn run<'py>(
         d.set_item("name", &r.case.name)?;
         let time: Vec<f64> = res.records.iter().map(|x| x.t).collect();
         d.set_item("time", PyArray1::from_vec(py, time))?;
-        // forces.csv order: t, fx, fy, fz, mx, my, mz, lift (= fz), thrust (= fx).
-        let forces: Vec<f64> = res
-            .records
-            .iter()
-            .flat_map(|x| {
-                let (f, m) = (x.force, x.moment);
-                [x.t, f.x, f.y, f.z, m.x, m.y, m.z, f.z, f.x]
-            })
-            .collect();
-        d.set_item("forces", array2(py, forces, steps, 9)?)?;
+        for (key, text) in [
+            ("forces", results::forces_csv(res)),
+            ("kinematics", results::kinematics_csv(res)),
+        ] {
+            let (columns, values) = table(&text, &res.records);
+            let width = columns.len();
+            d.set_item(key, array2(py, values, steps, width)?)?;
+            d.set_item(format!("{key}_columns"), columns)?;
+        }
         let gamma: Vec<f64> = res.records.iter().flat_map(|x| x.gamma.clone()).collect();
         d.set_item("circulation", array2(py, gamma, steps, n)?)?;
         let cl: Vec<f64> = res
@@ -180,27 +230,6 @@ fn run<'py>(
             .collect();
         d.set_item("lift_coefficient", array2(py, cl, steps, n)?)?;
         d.set_item("s", PyArray1::from_slice(py, &res.elements.s))?;
-        // kinematics.csv order: t, phase, left humerus, radius, sweep, pitch, right ... [deg].
-        let kin: Vec<f64> = res
-            .records
-            .iter()
-            .flat_map(|x| {
-                let (l, q) = (x.left, x.right);
-                [
-                    x.t,
-                    x.phase.to_degrees(),
-                    l.humerus.to_degrees(),
-                    l.radius.to_degrees(),
-                    l.sweep.to_degrees(),
-                    l.pitch.to_degrees(),
-                    q.humerus.to_degrees(),
-                    q.radius.to_degrees(),
-                    q.sweep.to_degrees(),
-                    q.pitch.to_degrees(),
-                ]
-            })
-            .collect();
-        d.set_item("kinematics", array2(py, kin, steps, 10)?)?;
         match &r.wake {
             Some(w) => {
                 let (p, g) = wake_arrays(py, w)?;

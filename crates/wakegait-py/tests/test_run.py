@@ -14,12 +14,17 @@ from conftest import SMALL_CASE, run_cli
 # float(csv text) with float(format(value)) checks "to the last digit written".
 
 
+def printed(v, like):
+    """`v` printed the way the CSV cell `like` is (mantissa digits or decimals), parsed back."""
+    if "e" in like or "E" in like:
+        digits = len(like.lower().split("e")[0].split(".")[1]) if "." in like else 0
+        return float(f"{v:.{digits}e}")
+    digits = len(like.split(".")[1]) if "." in like else 0
+    return float(f"{v:.{digits}f}")
+
+
 def e9(v):
     return float(f"{v:.9e}")
-
-
-def f6(v):
-    return float(f"{v:.6f}")
 
 
 def read_csv(path):
@@ -42,11 +47,12 @@ def both(tmp_path_factory, cli):
 def test_forces_equal_forces_csv(both):
     res, folder, _ = both
     header, rows = read_csv(folder / "forces.csv")
-    assert tuple(header) == wakegait.FORCES_COLUMNS
+    assert res["forces_columns"] == header
+    assert header[:9] == ["t", "fx", "fy", "fz", "mx", "my", "mz", "lift", "thrust"]
     f = res["forces"]
-    assert f.shape == (len(rows), 9) == (res["summary"]["steps"] + 1, 9)
+    assert f.shape == (len(rows), len(header)) == (res["summary"]["steps"] + 1, len(header))
     for i, row in enumerate(rows):
-        assert [float(x) for x in row] == [e9(v) for v in f[i]], i
+        assert [float(x) for x in row] == [printed(v, x) for v, x in zip(f[i], row)], i
     assert np.array_equal(res["time"], f[:, 0])
 
 
@@ -68,12 +74,12 @@ def test_circulation_and_stations_equal_circulation_csv(both):
 def test_kinematics_equal_kinematics_csv(both):
     res, folder, _ = both
     header, rows = read_csv(folder / "kinematics.csv")
-    assert tuple(header) == wakegait.KINEMATICS_COLUMNS
+    assert res["kinematics_columns"] == header
+    assert header[:2] == ["t", "phase_deg"] and "right_pitch_deg" in header
     k = res["kinematics"]
-    assert k.shape == (len(rows), 10)
+    assert k.shape == (len(rows), len(header))
     for i, row in enumerate(rows):
-        assert float(row[0]) == e9(k[i, 0])
-        assert [float(x) for x in row[1:]] == [f6(v) for v in k[i, 1:]], i
+        assert [float(x) for x in row] == [printed(v, x) for v, x in zip(k[i], row)], i
 
 
 def test_wake_structure_equals_wake_points_csv(both):

@@ -43,24 +43,6 @@ __all__ = [
 
 Case = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
-FORCES_COLUMNS = ("t", "fx", "fy", "fz", "mx", "my", "mz", "lift", "thrust")
-"""Columns of ``result["forces"]`` (as in ``forces.csv``): s, N, N·m; lift = fz, thrust = fx."""
-
-KINEMATICS_COLUMNS = (
-    "t",
-    "phase_deg",
-    "humerus_deg",
-    "radius_deg",
-    "sweep_deg",
-    "pitch_deg",
-    "right_humerus_deg",
-    "right_radius_deg",
-    "right_sweep_deg",
-    "right_pitch_deg",
-)
-"""Columns of ``result["kinematics"]`` (as in ``kinematics.csv``): t [s], angles [deg]."""
-
-
 def _source(case: Case) -> "tuple[str, str]":
     """(source, kind) for the native layer."""
     if isinstance(case, Mapping):
@@ -101,12 +83,15 @@ def run(
 
     - ``name``: the case name;
     - ``time``: ``(steps + 1,)`` [s], t = 0 included;
-    - ``forces``: ``(steps + 1, 9)`` in :data:`FORCES_COLUMNS` order [s, N, N·m], inertial
-      frame, moments about the body origin;
+    - ``forces``: ``(steps + 1, columns)``, the ``forces.csv`` table, columns named in
+      ``forces_columns`` (``t, fx, fy, fz, mx, my, mz, lift, thrust``: s, N, N·m, inertial
+      frame, moments about the body origin, lift = fz, thrust = fx);
     - ``circulation``: ``(steps + 1, n)`` bound circulation Γ per element [m²/s];
     - ``lift_coefficient``: ``(steps + 1, n)`` circulatory C_L per element [-];
     - ``s``: ``(n,)`` arc-length station of each element [m] (right tip < 0 < left tip);
-    - ``kinematics``: ``(steps + 1, 10)`` in :data:`KINEMATICS_COLUMNS` order [s, deg];
+    - ``kinematics``: ``(steps + 1, columns)``, the ``kinematics.csv`` table, columns named in
+      ``kinematics_columns`` (``t`` [s], left-wing angles ``*_deg``, the left tip
+      ``tip_x, tip_y, tip_z`` [m] in the body frame, ``right_*_deg``);
     - ``wake_points``: W, the wake of the last cycle, ``(rows, cols, 3)`` [m] relative to the
       body origin at the end (row = shedding step, oldest first; col = span station), or
       ``None`` without a wake;
@@ -114,7 +99,8 @@ def run(
       (NaN in the last column, where there is no ring);
     - ``summary``: the case's ``summary.json`` entry (a dict).
 
-    Nothing is written unless ``out`` is given: then the CLI's folder (CSV, VTK, figures,
+    The tables hold the exact values (the CSV files round them); a column the CLI adds later
+    appears here with its printed value. Nothing is written unless ``out`` is given: then the CLI's folder (CSV, VTK, figures,
     ``summary.json``) is written there too. Without ``out`` the figures and their
     post-processing are skipped, so the summary has no ``omega_x_100_volume_m3``.
     """
@@ -207,8 +193,8 @@ def sweep(
     ``backend``:
 
     - ``"serial"``: in this process;
-    - ``"process"``: a local process pool (``concurrent.futures``, ``workers`` processes,
-      default ``os.cpu_count()``);
+    - ``"process"``: a local process pool (``concurrent.futures`` with the ``forkserver``
+      start method, ``workers`` processes, default ``os.cpu_count()``);
     - ``"ray"``: one Ray task per design on the cluster ``ray.init()`` connected to (call
       ``ray.init(address=...)`` first for a cluster, or ``ray.init(num_cpus=2)`` for a local
       one; if Ray is not initialised, ``ray.init()`` starts a local cluster).
@@ -247,9 +233,12 @@ def sweep(
     if backend == "serial":
         results = [_sweep_task(state, x) for x in points]
     elif backend == "process":
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # Not "fork": a forked child inherits Rayon's thread pool without its threads.
+        ctx = multiprocessing.get_context("forkserver")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
             results = list(pool.map(_sweep_task, [state] * len(points), points))
     elif backend == "ray":
         import ray

@@ -11,17 +11,17 @@ from ._native import CaseError as CaseError, SimulationError as SimulationError
 Case = Union[str, os.PathLike[str], Mapping[str, Any]]
 Target = Union[None, str, Mapping[str, Any]]
 
-FORCES_COLUMNS: Tuple[str, ...]
-KINEMATICS_COLUMNS: Tuple[str, ...]
 
 class RunResult(TypedDict):
     name: str
     time: npt.NDArray[np.float64]              # (steps + 1,) [s]
-    forces: npt.NDArray[np.float64]            # (steps + 1, 9) FORCES_COLUMNS [s, N, N·m]
+    forces: npt.NDArray[np.float64]            # (steps + 1, 9) forces.csv [s, N, N·m]
+    forces_columns: List[str]                  # t, fx, fy, fz, mx, my, mz, lift, thrust
     circulation: npt.NDArray[np.float64]       # (steps + 1, n) Γ [m²/s]
     lift_coefficient: npt.NDArray[np.float64]  # (steps + 1, n) [-]
     s: npt.NDArray[np.float64]                 # (n,) station [m]
-    kinematics: npt.NDArray[np.float64]        # (steps + 1, 10) KINEMATICS_COLUMNS [s, deg]
+    kinematics: npt.NDArray[np.float64]        # (steps + 1, k) kinematics.csv [s, deg, m]
+    kinematics_columns: List[str]              # t, phase_deg, humerus_deg, ..., tip_x, ...
     wake_points: Optional[npt.NDArray[np.float64]]  # (rows, cols, 3) [m]
     wake_gamma: Optional[npt.NDArray[np.float64]]   # (rows, cols) ring Γ [m²/s], NaN = none
     summary: Dict[str, Any]                    # the summary.json entry
