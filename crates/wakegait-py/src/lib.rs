@@ -347,12 +347,53 @@ fn design_evaluation<'py>(
         design_config::parse_design_point(&case, &values, target, &base_dir).map_err(input_err)?;
     let e = py
         .detach(|| -> Result<Evaluation, Failure> {
-            let t = target_of(&case, &cfg)?;
+            let t = cached_target(&case, &cfg)?;
             let base = design_base(&case);
             Ok(evaluate(&cfg.space, &base, &t, case.steps_per_cycle, &x))
         })
         .map_err(to_py)?;
     evaluation_dict(py, &x, &e)
+}
+
+/// W_d of the last few `(case, target)` pairs, so that an optimizer calling `design_cost`
+/// repeatedly simulates the target once. The key is everything W_d depends on: the design's
+/// base parameters, the layout, the target spec and, for files, their length and modification
+/// time (an edited file is read again).
+static TARGETS: std::sync::Mutex<Vec<(String, WakeStructure)>> = std::sync::Mutex::new(Vec::new());
+const CACHED_TARGETS: usize = 8;
+
+fn cached_target(case: &Case, cfg: &DesignConfig) -> Result<WakeStructure, Failure> {
+    use wakegait_io::design_config::TargetSpec;
+    let stamp = |p: &Path| {
+        std::fs::metadata(p)
+            .map(|m| format!("{}:{:?}", m.len(), m.modified().ok()))
+            .unwrap_or_default()
+    };
+    let file = match &cfg.target {
+        TargetSpec::File { path, .. } | TargetSpec::Case { path, .. } => stamp(path),
+        TargetSpec::BatReference => String::new(),
+    };
+    let key = format!(
+        "{:?}|{}|{:?}|{file}",
+        design_base(case),
+        case.steps_per_cycle,
+        cfg.target
+    );
+    let hit = TARGETS
+        .lock()
+        .ok()
+        .and_then(|c| c.iter().find(|(k, _)| *k == key).map(|(_, w)| w.clone()));
+    if let Some(w) = hit {
+        return Ok(w);
+    }
+    let w = target_of(case, cfg)?;
+    if let Ok(mut c) = TARGETS.lock() {
+        if c.len() >= CACHED_TARGETS {
+            c.remove(0);
+        }
+        c.push((key, w.clone()));
+    }
+    Ok(w)
 }
 
 /// The case with its `[design]` section replaced by `design_json` (a JSON table); without a

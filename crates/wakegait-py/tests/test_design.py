@@ -105,3 +105,16 @@ def test_sweep_rejects_bad_grid(cli_grid):
     case, _ = cli_grid
     with pytest.raises(wakegait.CaseError, match="grid_points"):
         wakegait.sweep(case, VARIABLES, {"proximal_chord": 1, "distal_sweep_deg": 3}, backend="serial")
+
+
+def test_design_cost_builds_the_target_once(cli_grid, capfd):
+    case, _ = cli_grid
+    values = {"proximal_chord": 0.12, "distal_sweep_deg": 5.0}
+    text = case.read_text().replace("frequency = 2.0", "frequency = 2.1")  # a new key
+    capfd.readouterr()
+    a = wakegait.design_cost(text, "bat-reference", values)
+    first = capfd.readouterr().err
+    b = wakegait.design_cost(text, "bat-reference", values)
+    second = capfd.readouterr().err
+    assert a == b
+    assert "simulating the bat reference" in first and "simulating" not in second

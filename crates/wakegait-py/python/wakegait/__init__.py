@@ -125,6 +125,10 @@ def design_cost(
     case's own ``design.target``). ``variables`` maps ``[design.variables]`` names to values in
     interface units, e.g. ``{"proximal_chord": 0.17, "distal_sweep_deg": 9.0}``. Returns
     ``inf`` for an infeasible design (see :func:`evaluate_design` for the reason).
+
+    The target wake is built on the first call and reused while the case's settings and the
+    target (and a target file's size and modification time) stay the same, so an optimizer's
+    calls cost one simulation each.
     """
     return evaluate_design(case, target, variables)["rms_m"]
 
