@@ -168,3 +168,15 @@ def test_default_case_is_the_cli_default(cli):
     r = run_cli(cli, "config", "--print-default")
     assert r.stdout == wakegait.default_case()
     assert len(wakegait.check(wakegait.default_case())) == 3
+
+
+def test_runs_in_threads_equal_sequential_runs():
+    """`run` releases the GIL (Python::detach): concurrent runs from threads are independent."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    cases = [SMALL_CASE.replace("elements = 8", f"elements = {n}") for n in (6, 8, 10, 12)]
+    sequential = [wakegait.run(c)[0]["forces"] for c in cases]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = [r[0]["forces"] for r in pool.map(wakegait.run, cases)]
+    for a, b in zip(sequential, threaded):
+        assert np.array_equal(a, b)
