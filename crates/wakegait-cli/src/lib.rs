@@ -10,6 +10,7 @@ pub mod design;
 pub mod figures;
 pub mod post;
 pub mod run;
+pub mod trim;
 pub mod viewer;
 
 use wakegait_io::config::{self, ConfigError};

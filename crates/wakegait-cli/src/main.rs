@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use wakegait_cli::{Failure, bench, check, design, run, viewer};
+use wakegait_cli::{Failure, bench, check, design, run, trim, viewer};
 use wakegait_io::config;
 #[derive(Parser)]
 #[command(
@@ -57,6 +57,13 @@ enum Command {
         #[arg(long)]
         resume: bool,
     },
+    /// Trim: the periodic equilibrium of level flight at the case's speed (trim.json per case).
+    Trim {
+        case: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out-trim")]
+        out: PathBuf,
+    },
     /// Time the kernels, one gait cycle and one design evaluation.
     Bench {
         /// Quicker, smaller sizes.
@@ -100,6 +107,7 @@ fn main() -> ExitCode {
         Command::Check { case } => check(&case),
         Command::Design { case, out, resume } => design::design(&case, &out, resume),
         Command::Bench { quick } => bench::bench(quick),
+        Command::Trim { case, out } => trim::trim_command(&case, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

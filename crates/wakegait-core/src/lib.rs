@@ -13,6 +13,9 @@
 //! | [`treecode`] | fast summation of the kernels (§6) |
 //! | [`wake`] | vortex-ring lattice, shedding and wake motion (§6) |
 //! | [`simulation`] | time marching of wing + wake over gait cycles |
+//! | [`dynamics`] | free flight: body dynamics with the wings' inertia, primer (§8) |
+//! | [`trim`] | periodic equilibrium of level flight (§8) |
+//! | [`governor`] | reference governor of the primer, cycle by cycle (§8) |
 //! | [`field`] | velocity and vorticity on points and grids (§7) |
 //! | [`isosurface`] | marching cubes on grid fields (§7) |
 //! | [`metrics`] | shed vortex strength per half-stroke (§12) |
@@ -22,15 +25,18 @@ pub mod aero;
 pub mod biot_savart;
 pub mod biot_savart_f32;
 pub mod design;
+pub mod dynamics;
 pub mod error;
 pub mod field;
 pub mod geometry;
+pub mod governor;
 pub mod isosurface;
 pub mod kinematics;
 pub mod linkage;
 pub mod metrics;
 pub mod simulation;
 pub mod treecode;
+pub mod trim;
 pub mod wake;
 
 pub use error::{NumericalError, ParamError};
