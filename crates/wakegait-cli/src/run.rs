@@ -130,9 +130,13 @@ pub fn run_cases(
         summary["upstroke_vortex_strength"] = json!(strengths.upstroke);
         summary["downstroke_vortex_sign"] = json!(strengths.downstroke_sign);
         summary["upstroke_vortex_sign"] = json!(strengths.upstroke_sign);
-        if let Some(v) = half_stroke_volumes(case, &result)? {
+        if let Some(v) = half_stroke_volumes(case, &result, false)? {
             summary["downstroke_omega_x_volume_m3"] = v.0;
             summary["upstroke_omega_x_volume_m3"] = v.1;
+        }
+        if let Some(v) = half_stroke_volumes(case, &result, true)? {
+            summary["downstroke_omega_x_volume_as_shed_m3"] = v.0;
+            summary["upstroke_omega_x_volume_as_shed_m3"] = v.1;
         }
         summary["mean_downstroke_circulation"] = json!(strengths.mean_downstroke);
         summary["mean_upstroke_circulation"] = json!(strengths.mean_upstroke);
@@ -141,6 +145,7 @@ pub fn run_cases(
         summary["peak_negative_circulation"] = json!(strengths.peak_negative);
         if let Some((_, p, _, _)) = comparison.last().filter(|c| c.0 == case.name) {
             summary["omega_x_100_volume_m3"] = json!(p.omega_volume_100);
+            summary["iso_fragment_share"] = crate::post::fragments_json(&p.iso_fragments);
         }
         summaries.push(summary.clone());
         runs.push(CaseRun {
@@ -171,22 +176,26 @@ pub fn run_cases(
 fn half_stroke_volumes(
     case: &Case,
     result: &SimulationResult,
+    as_shed: bool,
 ) -> Result<Option<(serde_json::Value, serde_json::Value)>, Failure> {
-    let Some(sigma) = case.params.wake.core.radius() else {
-        return Ok(None);
-    };
     if case.params.wake.mode == WakeMode::Off {
         return Ok(None);
     }
     let levels: Vec<f64> = post::ISO_LEVELS.iter().map(|l| l.0).collect();
-    let v = metrics::half_stroke_volumes(
+    let Some(v) = metrics::half_stroke_volumes(
         result,
         case.steps_per_cycle,
-        sigma,
+        &case.params.wake,
+        case.params.solver.time_step,
         &levels,
         post::GRID_POINTS,
+        post::VORTICITY_FLOOR,
+        as_shed,
     )
-    .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?;
+    .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?
+    else {
+        return Ok(None);
+    };
     let obj = |vols: &[f64]| {
         let mut m = serde_json::Map::new();
         for (l, v) in levels.iter().zip(vols) {

@@ -38,5 +38,6 @@ pub mod simulation;
 pub mod treecode;
 pub mod trim;
 pub mod wake;
+pub mod wake_step;
 
 pub use error::{NumericalError, ParamError};

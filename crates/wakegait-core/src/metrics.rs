@@ -18,11 +18,11 @@
 
 use crate::ParamError;
 use crate::biot_savart::Segments;
-use crate::field::{DEFAULT_CUTOFF_SIGMAS, Grid, GridResolution, vorticity_on_grid};
+use crate::field::{DEFAULT_CUTOFF_SIGMAS, Grid, GridResolution, vorticity_on_grid_above};
 use crate::isosurface::marching_cubes;
 use crate::kinematics::V3;
 use crate::simulation::{SimulationResult, StepRecord};
-use crate::wake::Wake;
+use crate::wake::{Wake, WakeParams};
 
 /// Which half of the gait cycle a step belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -166,40 +166,63 @@ pub fn rings_shed_in(
             points: wake.points[a * c..(b + 1) * c].to_vec(),
             row_gamma: wake.row_gamma[a * n..(b + 1) * n].to_vec(),
             shed_step: wake.shed_step[a..=b].to_vec(),
+            ring_circulation: wake.ring_circulation,
             previous_velocity: wake.previous_velocity[a * c..(b + 1) * c].to_vec(),
         })
         .collect()
 }
 
 /// [`HalfStrokeVolumes`] of a run's final wake: the Gaussian-filament vorticity
-/// ([`crate::field::vorticity_on_grid`], σ = the core radius `sigma` \[m\]) of the rings shed
-/// in each half-stroke of the last cycle ([`rings_shed_in`]) on a grid of at most `max_points`
-/// points around them (margin 3σ), and the volume enclosed by each marching-cubes iso-surface.
+/// ([`crate::field::vorticity_on_grid_above`], each segment's σ its own core radius, grown to
+/// its age when `wake.core_growth` is set, as the wake's velocity used; contributions below
+/// `floor` [1/s] dropped) of the rings shed in each half-stroke of the last cycle
+/// ([`rings_shed_in`]) on a grid of at most `max_points` points around them (margin 3σ of the
+/// widest core), and the volume enclosed by each marching-cubes iso-surface. `time_step` is
+/// the aero Δt \[s\]; a wake without a core (singular kernel) has no volumes (`None`).
+/// With `as_shed` every segment keeps the initial core σ0 instead (the vorticity at the
+/// concentration it was shed with, where the wake has carried it: the reading of a model
+/// without diffusion, such as the seed's).
+#[allow(clippy::too_many_arguments)]
 pub fn half_stroke_volumes(
     result: &SimulationResult,
     steps_per_cycle: usize,
-    sigma: f64,
+    wake: &WakeParams,
+    time_step: f64,
     levels: &[f64],
     max_points: usize,
-) -> Result<HalfStrokeVolumes, ParamError> {
+    floor: f64,
+    as_shed: bool,
+) -> Result<Option<HalfStrokeVolumes>, ParamError> {
+    let growth = wake.core_growth.filter(|_| !as_shed);
+    let Some(sigma) = wake.core.radius() else {
+        return Ok(None);
+    };
+    let step = result.records.len().saturating_sub(1);
     let volumes = |half: HalfStroke| -> Result<Vec<f64>, ParamError> {
         let mut segments = Segments::default();
         let mut part = Segments::default();
         for w in rings_shed_in(result, steps_per_cycle, half) {
-            w.segments(None, &mut part);
+            match &growth {
+                Some(g) => w.segments_with_core_growth(None, g, sigma, step, time_step, &mut part),
+                None => w.segments(None, &mut part),
+            }
             for i in 0..part.len() {
                 segments.push(part.a(i), part.b(i), part.gamma[i]);
+                if growth.is_some() {
+                    segments.core_radius.push(part.core_radius_or(i, sigma));
+                }
             }
         }
         if segments.is_empty() {
             return Ok(vec![0.0; levels.len()]);
         }
+        let widest = segments.core_radius.iter().fold(sigma, |a, &b| a.max(b));
         let grid = Grid::around_segments(
             &segments,
-            3.0 * sigma,
+            3.0 * widest,
             GridResolution::MaxPoints(max_points),
         )?;
-        let omega = vorticity_on_grid(&segments, &grid, sigma, DEFAULT_CUTOFF_SIGMAS)?;
+        let omega = vorticity_on_grid_above(&segments, &grid, sigma, DEFAULT_CUTOFF_SIGMAS, floor)?;
         let wx: Vec<f64> = omega.iter().map(|w| w[0]).collect();
         let neg: Vec<f64> = wx.iter().map(|v| -v).collect();
         levels
@@ -214,9 +237,9 @@ pub fn half_stroke_volumes(
             })
             .collect()
     };
-    Ok(HalfStrokeVolumes {
+    Ok(Some(HalfStrokeVolumes {
         levels: levels.to_vec(),
         downstroke: volumes(HalfStroke::Down)?,
         upstroke: volumes(HalfStroke::Up)?,
-    })
+    }))
 }
