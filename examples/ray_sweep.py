@@ -69,8 +69,11 @@ def main():
     best = res["best"]
     print(f"ray.init: {startup:.2f} s; sweep of {len(res['evaluations'])} designs: "
           f"{res['wall_time_s']:.2f} s (target wake included)")
-    print("best: " + ", ".join(f"{n} = {v:.4f}" for n, v in zip(res["names"], best["x"]))
-          + f": RMS {best['rms_m'] * 1e3:.2f} mm")
+    if best is None:
+        print("no feasible design in the grid (reasons below)")
+    else:
+        print("best: " + ", ".join(f"{n} = {v:.4f}" for n, v in zip(res["names"], best["x"]))
+              + f": RMS {best['rms_m'] * 1e3:.2f} mm")
     for e in res["evaluations"]:
         if e["status"] != "ok":
             print(f"design {e['index']} {e['x']}: {e['status']}: {e['reason']}")
