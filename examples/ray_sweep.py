@@ -41,14 +41,17 @@ def cli_grid(cli):
         case = pathlib.Path(d) / "grid64.toml"
         case.write_text(text)
         t = time.perf_counter()
+        # Exit code 1 = no feasible design: the log is still there.
         subprocess.run([cli, "design", str(case), "--out", str(pathlib.Path(d) / "out")],
-                       check=True, stdin=subprocess.DEVNULL)
+                       check=False, stdin=subprocess.DEVNULL)
         wall = time.perf_counter() - t
         with open(pathlib.Path(d) / "out" / "evaluations.csv", newline="") as f:
             rows = sorted(csv.DictReader(f), key=lambda r: int(r["index"]))
-        info = json.loads((pathlib.Path(d) / "out" / "design.json").read_text())
+        info_path = pathlib.Path(d) / "out" / "design.json"
+        info = json.loads(info_path.read_text()) if info_path.exists() else None
     costs = [float(r["cost_m2"]) if r["cost_m2"] else float("inf") for r in rows]
-    return costs, wall, info["target_time_s"] + info["search_time_s"]
+    search = info["target_time_s"] + info["search_time_s"] if info else float("nan")
+    return costs, wall, search
 
 
 def main():
