@@ -6,11 +6,12 @@
 //!    at every moving wake point from the lattice at t_{m−1} (mirrored for a symmetric gait;
 //!    per-segment cores with core growth); with Runge–Kutta (default) only a stage-1 velocity
 //!    reused from a snapshot taken at t_{m−1}, if any;
-//! 2. aerodynamic state ξ = (Γ, λ) advanced by classical RK4 in [`stable_substeps`] equal
-//!    sub-steps (kinematic inputs exact at t_{m−1}, t_{m−1} + Δt/2, t_m with one sub-step; from
-//!    the cubic through the exact kinematics at t_{m−1} + {0, ⅓, ⅔, 1} Δt with several);
-//! 3. loads at t_m (added mass uses dw_mid/dt from a centred difference of the analytic normal
-//!    velocity, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸ relative, far below the model error);
+//! 2. aerodynamic state ξ = (Γ, λ) advanced by one step of the Rosenbrock-W scheme of
+//!    [`crate::integrator`] (order 3, not limited by the stiffness of the tip elements), with
+//!    the kinematic inputs exact at its four stage times;
+//! 3. loads at t_m (added mass and the pitching couple use dw_mid/dt and ġ from centred
+//!    differences of the analytic normal velocities, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸
+//!    relative, far below the model error; profile drag with C_d0 > 0);
 //! 4. when m is a multiple of k: wake points moved to t_m over Δt_w = k Δt (a free wake: RK4
 //!    or RK3 with the wing's quarter chord and Γ at the stage times, [`crate::wake_step`]; or
 //!    AB2 with the velocity of step 1), then a new row is shed from the trailing edge at t_m
@@ -26,6 +27,7 @@ use crate::ParamError;
 use crate::aero::{AeroInput, AeroOutputs, AeroParams, LiftingLine, chordwise_airspeed};
 use crate::biot_savart::Segments;
 use crate::geometry::{BladeElements, Wing, WingParams};
+use crate::integrator::{RosenbrockW, STAGE_TIMES};
 use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, V3, WingState};
 use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
 use crate::wake_step::{WakeStepper, uses_stages};
@@ -94,6 +96,16 @@ pub struct StepRecord {
     /// Left wing tip (quarter chord) and its velocity in the body frame \[m\], [m/s].
     pub left_tip: V3,
     pub left_tip_velocity: V3,
+    /// Aerodynamic power of the flapping motion \[W\] (DESIGN.md §12): P = −Σ F_i·(v_i − v_ref)
+    /// over the element forces at their points of action (circulatory and profile drag at the
+    /// quarter chord, added mass at mid-chord; v_i = −V_rel the point's inertial velocity), plus
+    /// −M_i α̇_i of the non-circulatory couple with the section's nose-up pitch rate relative
+    /// to the air α̇_i = g_i/b_i (g = 2 (w_¾ − w_mid), b = c/2). The reference motion v_ref is
+    /// uniform flight at the flight speed U (constrained mode: a prescribed heave counts as
+    /// flapping motion) or the body's rigid motion (free flight). With it the propulsive
+    /// efficiency is η = T̄U/P̄ (Garrick 1936; `tests/validation_power.rs`); −Σ F_i·v_i itself,
+    /// the power left in the wake, is P − T U.
+    pub aero_power: f64,
 }
 
 /// Wing and wake at one saved step.
@@ -122,7 +134,9 @@ pub struct SimulationResult {
     pub elements: BladeElements,
     pub wing: Wing,
     pub time_step: f64,
-    /// RK4 sub-steps per output step chosen for stability (see [`stable_substeps`]).
+    /// Integrator steps per output step: always 1. The Rosenbrock-W scheme of
+    /// [`crate::integrator`] is stable at any Δt (the explicit RK4 it replaced needed sub-steps
+    /// growing like n²), so the output step is the integrator's step.
     pub substeps: usize,
     /// One record per step, including t = 0 (len steps + 1).
     pub records: Vec<StepRecord>,
@@ -137,6 +151,12 @@ impl SimulationResult {
     pub fn last_cycle(&self, steps_per_cycle: usize) -> &[StepRecord] {
         let n = self.records.len();
         &self.records[n.saturating_sub(steps_per_cycle)..]
+    }
+
+    /// Mean aerodynamic power over the last cycle \[W\] (see [`StepRecord::aero_power`]).
+    pub fn mean_power_last_cycle(&self, steps_per_cycle: usize) -> f64 {
+        let r = self.last_cycle(steps_per_cycle);
+        r.iter().map(|x| x.aero_power).sum::<f64>() / r.len().max(1) as f64
     }
 
     /// Mean force over the last cycle \[N\].
@@ -184,7 +204,6 @@ pub fn simulate(
     let mut ws0 = kin.evaluate(0.0)?;
     let mut ws1 = WingState::default();
     let mut in0 = AeroInput::default();
-    let mut in_half = AeroInput::default();
     let mut in1 = AeroInput::default();
     fill_input(&ws0, &case.aero, &mut in0);
 
@@ -207,14 +226,9 @@ pub fn simulate(
         ));
     }
 
-    let substeps = stable_substeps(&kin, &ll, &case.aero, dt, steps, &mut scratch)?;
-    let h = dt / substeps as f64;
+    let mut integrator = RosenbrockW::new(&ll, dt);
     let mut ws_a = WingState::default();
-    let mut in_a = AeroInput::default();
-    let mut in_b = AeroInput::default();
-    let mut in_third = AeroInput::default();
-    let mut in_two_thirds = AeroInput::default();
-    let mut rk = Rk4Scratch::new(xi.len());
+    let mut in_stage = [AeroInput::default(), AeroInput::default()];
     let k = case.wake.shed_interval.max(1);
     let mut wake_velocity: Option<(Option<Vec<V3>>, usize)> = None;
     let stepper = WakeStepper {
@@ -266,31 +280,15 @@ pub fn simulate(
             wake_velocity = Some((u, first_free_row));
         }
 
-        // 2. RK4 on ξ, in `substeps` equal sub-steps of the output step. With one sub-step the
-        //    inputs come from the kinematics at t0, t0 + Δt/2, t1; with several, from the cubic
-        //    through the kinematics at t0, t0 + Δt/3, t0 + 2Δt/3, t1 (error O(Δt⁴), the order
-        //    of RK4), so a sub-step costs only right-hand sides.
+        // 2. ξ advanced by one Rosenbrock-W step (crate::integrator), with the kinematic
+        //    inputs exact at its stage times (t1's are the loads' inputs as well).
         kin.evaluate_into(t0 + dt, &mut ws1)?;
         fill_input(&ws1, &case.aero, &mut in1);
-        if substeps == 1 {
-            kin.evaluate_detail(t0 + 0.5 * dt, Detail::Elements, &mut ws_a)?;
-            fill_input(&ws_a, &case.aero, &mut in_half);
-            rk4_step(&ll, &mut xi, h, [&in0, &in_half, &in1], &mut rk);
-        } else {
-            kin.evaluate_detail(t0 + dt / 3.0, Detail::Elements, &mut ws_a)?;
-            fill_input(&ws_a, &case.aero, &mut in_third);
-            kin.evaluate_detail(t0 + 2.0 * dt / 3.0, Detail::Elements, &mut ws_a)?;
-            fill_input(&ws_a, &case.aero, &mut in_two_thirds);
-            let nodes = [&in0, &in_third, &in_two_thirds, &in1];
-            for sub in 0..substeps {
-                let tau = sub as f64 / substeps as f64;
-                let dtau = 1.0 / substeps as f64;
-                interpolate_input(nodes, tau, &mut in_a);
-                interpolate_input(nodes, tau + 0.5 * dtau, &mut in_half);
-                interpolate_input(nodes, tau + dtau, &mut in_b);
-                rk4_step(&ll, &mut xi, h, [&in_a, &in_half, &in_b], &mut rk);
-            }
+        for (s, inp) in in_stage.iter_mut().enumerate() {
+            kin.evaluate_detail(t0 + STAGE_TIMES[s + 1] * dt, Detail::Elements, &mut ws_a)?;
+            fill_input(&ws_a, &case.aero, inp);
         }
+        integrator.step(&ll, &mut xi, [&in0, &in_stage[0], &in_stage[1], &in1]);
         check_state(&xi, n, step, t0 + dt)?;
 
         // 3. Loads at t1.
@@ -350,7 +348,7 @@ pub fn simulate(
         elements,
         wing,
         time_step: dt,
-        substeps,
+        substeps: 1,
         records,
         snapshots,
         final_wing: ws0,
@@ -366,6 +364,10 @@ pub const RK4_STABILITY_LIMIT: f64 = 2.0;
 pub const MAX_SUBSTEPS: usize = 4096;
 
 /// Number of RK4 sub-steps per output step that keeps the integration stable.
+///
+/// [`simulate`] no longer uses it (its Rosenbrock-W integrator, [`crate::integrator`], is not
+/// limited by the stiffness); the free-flight mode of [`crate::dynamics`] still integrates the
+/// lifting line with RK4 sub-steps and chooses them here.
 ///
 /// The ULLT state space is stiff: the Prandtl downwash feeds a tip element's circulation back on
 /// itself on the time scale Δs_tip/U, and cosine spacing makes the tip elements very narrow
@@ -447,62 +449,6 @@ pub enum SimError {
     Numerical(#[from] NumericalError),
 }
 
-/// Work space of [`rk4_step`].
-struct Rk4Scratch {
-    k: [Vec<f64>; 4],
-    tmp: Vec<f64>,
-    out: AeroOutputs,
-}
-
-impl Rk4Scratch {
-    fn new(n: usize) -> Self {
-        Self {
-            k: std::array::from_fn(|_| vec![0.0; n]),
-            tmp: vec![0.0; n],
-            out: AeroOutputs::default(),
-        }
-    }
-}
-
-/// One classical RK4 step of length `h` with inputs at the start, middle and end.
-fn rk4_step(ll: &LiftingLine, xi: &mut [f64], h: f64, input: [&AeroInput; 3], s: &mut Rk4Scratch) {
-    let [k1, k2, k3, k4] = &mut s.k;
-    ll.derivative(xi, input[0], &mut s.out, k1);
-    axpy(xi, 0.5 * h, k1, &mut s.tmp);
-    ll.derivative(&s.tmp, input[1], &mut s.out, k2);
-    axpy(xi, 0.5 * h, k2, &mut s.tmp);
-    ll.derivative(&s.tmp, input[1], &mut s.out, k3);
-    axpy(xi, h, k3, &mut s.tmp);
-    ll.derivative(&s.tmp, input[2], &mut s.out, k4);
-    for i in 0..xi.len() {
-        xi[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
-}
-
-/// Cubic Lagrange interpolation of the inputs given at τ = 0, 1/3, 2/3, 1 of a step.
-fn interpolate_input(nodes: [&AeroInput; 4], tau: f64, out: &mut AeroInput) {
-    let (a, b, c) = (tau - 1.0 / 3.0, tau - 2.0 / 3.0, tau - 1.0);
-    let w = [
-        a * b * c / (-2.0 / 9.0),
-        tau * b * c / (2.0 / 27.0),
-        tau * a * c / (-2.0 / 27.0),
-        tau * a * b / (2.0 / 9.0),
-    ];
-    let n = nodes[0].airspeed.len();
-    out.airspeed.resize(n, 0.0);
-    out.normal_velocity.resize(n, 0.0);
-    for i in 0..n {
-        out.airspeed[i] = (0..4).map(|k| w[k] * nodes[k].airspeed[i]).sum::<f64>();
-        out.normal_velocity[i] = (0..4).map(|k| w[k] * nodes[k].normal_velocity[i]).sum();
-    }
-}
-
-fn axpy(x: &[f64], a: f64, y: &[f64], out: &mut [f64]) {
-    for i in 0..x.len() {
-        out[i] = x[i] + a * y[i];
-    }
-}
-
 fn fill_input(ws: &WingState, aero: &AeroParams, input: &mut AeroInput) {
     input.airspeed.clear();
     input.normal_velocity.clear();
@@ -582,8 +528,8 @@ fn check_circulation(
     time: f64,
 ) -> Result<(), NumericalError> {
     let u_max = input.airspeed.iter().fold(0.0_f64, |a, &b| a.max(b));
+    let limit = 100.0 * u_max * ll.chord.iter().fold(0.0_f64, |a, &b| a.max(b));
     for (i, g) in gamma.iter().enumerate() {
-        let limit = 100.0 * u_max * ll.chord.iter().fold(0.0_f64, |a, &b| a.max(b));
         if !g.is_finite() {
             return Err(NumericalError::NonFinite {
                 quantity: "circulation",
@@ -615,36 +561,62 @@ fn record(
     input: &AeroInput,
     dt: f64,
 ) -> Result<StepRecord, NumericalError> {
-    // dw_mid/dt by a centred difference of the analytic mid-chord normal velocity.
-    let accel = if ll.params.added_mass {
+    // dw_mid/dt and the rate of the chordwise normal-velocity gradient g = 2 (w_¾ − w_mid) by
+    // centred differences of the analytic normal velocities (for the added-mass force and the
+    // non-circulatory couple, crate::aero).
+    let normal = |s: &WingState, i: usize| {
+        let w_mid = s.vrel_mid_chord[i].dot(&s.normal[i]);
+        (
+            w_mid,
+            2.0 * (s.vrel_three_quarter_chord[i].dot(&s.normal[i]) - w_mid),
+        )
+    };
+    let rates: Vec<(f64, f64)> = if ll.params.added_mass {
         let h = 1e-4 * dt;
         let (mut wp, mut wm) = (WingState::default(), WingState::default());
         kin.evaluate_detail(ws.t + h, Detail::Elements, &mut wp)?;
         kin.evaluate_detail(ws.t - h, Detail::Elements, &mut wm)?;
         (0..ll.n)
             .map(|i| {
-                (wp.vrel_mid_chord[i].dot(&wp.normal[i]) - wm.vrel_mid_chord[i].dot(&wm.normal[i]))
-                    / (2.0 * h)
+                let ((mp, gp), (mm, gm)) = (normal(&wp, i), normal(&wm, i));
+                ((mp - mm) / (2.0 * h), (gp - gm) / (2.0 * h))
             })
             .collect()
     } else {
-        vec![0.0; ll.n]
+        vec![(0.0, 0.0); ll.n]
     };
     let mut force = V3::zeros();
     let mut moment = V3::zeros();
+    let mut aero_power = 0.0;
     for i in 0..ll.n {
+        let (accel, gradient_rate) = rates[i];
         let f = ll.element_force(
             i,
             input.airspeed[i],
             out.lift_coefficient[i],
             &ws.vrel_quarter_chord[i],
             (&ws.e_chord[i], &ws.e_span[i], &ws.normal[i]),
-            accel[i],
+            accel,
         );
-        force += f.circulatory + f.added_mass;
-        moment += (ws.quarter_chord[i] - ws.body_position).cross(&f.circulatory)
-            + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass);
+        let drag = ll.element_profile_drag(i, &ws.vrel_quarter_chord[i], &ws.e_span[i]);
+        let couple = ll.element_couple(
+            i,
+            input.airspeed[i],
+            normal(ws, i).1,
+            gradient_rate,
+            &ws.e_span[i],
+        );
+        force += f.circulatory + f.added_mass + drag;
+        moment += (ws.quarter_chord[i] - ws.body_position).cross(&(f.circulatory + drag))
+            + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass)
+            + couple;
+        let pitch_rate = normal(ws, i).1 / (0.5 * ll.chord[i]);
+        aero_power += (f.circulatory + drag).dot(&ws.vrel_quarter_chord[i])
+            + f.added_mass.dot(&ws.vrel_mid_chord[i])
+            + couple.dot(&ws.e_span[i]) * pitch_rate;
     }
+    // Relative to uniform flight at U along +x (StepRecord::aero_power).
+    aero_power += force.x * kin.body.speed;
     Ok(StepRecord {
         step,
         t: ws.t,
@@ -657,6 +629,7 @@ fn record(
         lift_coefficient: out.lift_coefficient.clone(),
         left_tip: ws.left_tip,
         left_tip_velocity: ws.left_tip_velocity,
+        aero_power,
     })
 }
 

@@ -32,6 +32,7 @@ pub fn rigid_case(planform: Planform, span: f64, mean_chord: f64, alpha: f64) ->
             proximal_span: 0.25 * span,
             planform,
             mount: Mount::CENTRE_LINE,
+            pitch_axis: Default::default(),
         },
         gait: GaitParams::symmetric(
             1.0,
@@ -76,6 +77,7 @@ pub fn paper_case(
             proximal_span: 0.05,
             planform,
             mount: Mount::Aerobat,
+            pitch_axis: Default::default(),
         },
         gait: GaitParams::symmetric(f, 0.0, morphing),
         body: BodyParams {
