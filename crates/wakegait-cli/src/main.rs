@@ -2,19 +2,12 @@
 //! core, and writes files and figures. Exit codes: 0 success, 2 invalid input (nothing
 //! written), 1 numerical or I/O failure.
 
-mod bench;
-mod design;
-mod figures;
-mod post;
-mod run;
-mod trim;
-
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use wakegait_io::config::{self, ConfigError};
-
+use wakegait_cli::{Failure, bench, check, design, run, trim, viewer};
+use wakegait_io::config;
 #[derive(Parser)]
 #[command(
     name = "wakegait",
@@ -35,6 +28,15 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Also write the browser viewer OUT/viewer/index.html.
+        #[arg(long)]
+        view: bool,
+    },
+    /// Write the browser viewer DIR/viewer/index.html for the run folder DIR (needs the VTK
+    /// files: output.vtk = true).
+    View {
+        /// A folder written by `wakegait run`.
+        dir: PathBuf,
     },
     /// Print the built-in case file, commented, ready to edit.
     Config {
@@ -70,43 +72,15 @@ enum Command {
     },
 }
 
-/// An error with its exit code.
-pub enum Failure {
-    /// Invalid input: exit code 2.
-    Input(String),
-    /// Numerical or I/O failure: exit code 1.
-    Run(String),
-}
-
-impl From<ConfigError> for Failure {
-    fn from(e: ConfigError) -> Self {
-        Failure::Input(e.to_string())
-    }
-}
-
-/// `wakegait check`: validate every case, and the `[design]` section where there is one.
-fn check(path: &std::path::Path) -> Result<(), Failure> {
-    let cases = config::load_cases(path)?;
-    let base_dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    for c in &cases {
-        let design = if c.design.is_some() {
-            wakegait_io::design_config::parse_design(c, base_dir)?;
-            ", [design] ok"
-        } else {
-            ""
-        };
-        println!(
-            "{}: ok ({} morphing, {} elements, {} steps, {:.2} cycles{design})",
-            c.name,
-            c.morphing_name,
-            c.params.solver.elements,
-            c.params.solver.steps,
-            c.cycles()
-        );
-    }
+/// `wakegait view DIR`.
+fn view_dir(dir: &std::path::Path) -> Result<(), Failure> {
+    let v = viewer::write_viewer(dir)?;
+    let cases: Vec<String> = v
+        .cases
+        .iter()
+        .map(|(n, s)| format!("{n} ({s} steps)"))
+        .collect();
+    eprintln!("wrote {} ({})", v.index.display(), cases.join(", "));
     Ok(())
 }
 
@@ -115,8 +89,11 @@ fn main() -> ExitCode {
     let result = match cli.command.unwrap_or(Command::Run {
         case: None,
         out: PathBuf::from("out"),
+        view: false,
     }) {
-        Command::Run { case, out } => run::run(case.as_deref(), &out),
+        Command::Run { case, out, view } => run::run(case.as_deref(), &out)
+            .and_then(|()| if view { view_dir(&out) } else { Ok(()) }),
+        Command::View { dir } => view_dir(&dir),
         Command::Config { print_default } => {
             if print_default {
                 print!("{}", config::DEFAULT_CASE_TOML);
