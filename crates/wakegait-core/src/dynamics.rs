@@ -82,13 +82,13 @@ use nalgebra::{Matrix3, UnitQuaternion};
 
 use crate::NumericalError;
 use crate::ParamError;
-use crate::aero::{AeroInput, AeroOutputs, AeroParams, LiftingLine, chordwise_airspeed};
+use crate::aero::{AeroInput, AeroOutputs, LiftingLine};
 use crate::biot_savart::Segments;
 use crate::geometry::{BladeElements, Side, Wing, WingParams};
 use crate::kinematics::{
     BodyState, Detail, GaitParams, Kinematics, Morphing, ShapeState, V3, WingState, segment_frames,
 };
-use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, StepRecord};
+use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, StepRecord, fill_input};
 use crate::wake::{AgeLimit, BoundLattice, Wake, WakeMode};
 
 /// Standard gravity g0 [m/s²] (CGPM 1901).
@@ -699,21 +699,6 @@ pub fn advance_aero(
 fn axpy(x: &[f64], a: f64, y: &[f64], out: &mut [f64]) {
     for i in 0..x.len() {
         out[i] = x[i] + a * y[i];
-    }
-}
-
-fn fill_input(ws: &WingState, aero: &AeroParams, input: &mut AeroInput) {
-    input.airspeed.clear();
-    input.normal_velocity.clear();
-    for i in 0..ws.e_span.len() {
-        input.airspeed.push(chordwise_airspeed(
-            &ws.vrel_quarter_chord[i],
-            &ws.e_span[i],
-            aero.min_airspeed,
-        ));
-        input
-            .normal_velocity
-            .push(ws.vrel_three_quarter_chord[i].dot(&ws.normal[i]));
     }
 }
 

@@ -456,7 +456,9 @@ pub enum SimError {
     Numerical(#[from] NumericalError),
 }
 
-fn fill_input(ws: &WingState, aero: &AeroParams, input: &mut AeroInput) {
+/// The ULLT's kinematic inputs (chordwise airspeed, guarded; normal velocity at the ¾ chord)
+/// of a wing state.
+pub(crate) fn fill_input(ws: &WingState, aero: &AeroParams, input: &mut AeroInput) {
     input.airspeed.clear();
     input.normal_velocity.clear();
     for i in 0..ws.e_span.len() {
