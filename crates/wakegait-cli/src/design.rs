@@ -39,13 +39,12 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
-use wakegait_core::NumericalError;
 use wakegait_core::design::{
     self, BatReference, ColumnSpacing, DesignSpace, Evaluation, Method, Observer, Record,
     ScaledBat, WakeMatch,
 };
 use wakegait_core::geometry::{Planform, Wing};
-use wakegait_core::simulation::{CaseParams, SimError, simulate};
+use wakegait_core::simulation::CaseParams;
 use wakegait_core::wake::{WakeMode, WakeStructure};
 use wakegait_io::atomic::{append_line_durable, write_atomic};
 use wakegait_io::config::{self, Case};
@@ -343,40 +342,8 @@ pub fn target_input(target: &TargetSpec) -> Result<TargetInput, Failure> {
     })
 }
 
-/// The wake structure of a case's last cycle.
-pub fn wake_of(p: &CaseParams, spc: usize) -> Result<WakeStructure, SimError> {
-    let r = simulate(p, &mut |_| {})?;
-    Ok(WakeStructure::from_wake(
-        &r.final_wake,
-        &r.final_wing.body_position,
-        spc,
-    ))
-}
-
-/// One design evaluation: apply, simulate, compare (the objective of every search method).
-pub fn evaluate(
-    space: &DesignSpace,
-    base: &CaseParams,
-    target: &WakeStructure,
-    spc: usize,
-    x: &[f64],
-) -> Evaluation {
-    let p = match space.apply(base, x) {
-        Ok(p) => p,
-        Err(reason) => return Evaluation::Infeasible(reason),
-    };
-    match wake_of(&p, spc) {
-        Ok(w) => match design::wake_match(&w, target) {
-            Ok(m) => Evaluation::Ok(m),
-            Err(e) => Evaluation::Failed(e.to_string()),
-        },
-        Err(SimError::Param(e)) => Evaluation::Infeasible(e.to_string()),
-        Err(SimError::Numerical(e @ NumericalError::LinkageOpen { .. })) => {
-            Evaluation::Infeasible(e.to_string())
-        }
-        Err(e) => Evaluation::Failed(e.to_string()),
-    }
-}
+/// The core's design objective and wake structure (one definition: [`design::objective`]).
+pub use wakegait_core::design::{objective as evaluate, wake_of};
 
 /// W_d on the design layout, plus the bat reference numbers if used.
 pub fn build_target(

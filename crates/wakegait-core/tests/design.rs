@@ -97,28 +97,13 @@ fn wake_of(p: &CaseParams) -> WakeStructure {
     )
 }
 
+/// The search objective: the core's one [`objective`] (the CLI and Python use it too).
 fn evaluate_with<'a>(
     space: &'a DesignSpace,
     base: &'a CaseParams,
     target: &'a WakeStructure,
 ) -> impl Fn(&[f64]) -> Evaluation + Sync + 'a {
-    move |x: &[f64]| match space.apply(base, x) {
-        Err(reason) => Evaluation::Infeasible(reason),
-        Ok(p) => match simulate(&p, &mut |_| {}) {
-            Err(e) => Evaluation::Failed(e.to_string()),
-            Ok(r) => {
-                let w = WakeStructure::from_wake(
-                    &r.final_wake,
-                    &r.final_wing.body_position,
-                    steps_per_cycle(&p),
-                );
-                match wake_match(&w, target) {
-                    Ok(m) => Evaluation::Ok(m),
-                    Err(e) => Evaluation::Failed(e.to_string()),
-                }
-            }
-        },
-    }
+    move |x: &[f64]| objective(space, base, target, steps_per_cycle(base), x)
 }
 
 fn twin_target() -> WakeStructure {

@@ -94,7 +94,7 @@
 
 //!
 //! Layout: [`space`] (variables, bounds, applying d to a case), [`cost`] (J and resampling),
-//! [`bat`] (the bat reference), [`mod@search`] (options, results, the memoized evaluator, grid),
+//! [`objective`] (apply → simulate → W → match: the one objective), [`bat`] (the bat reference), [`mod@search`] (options, results, the memoized evaluator, grid),
 //! `nelder_mead_method` and `cma_es_method` (the two optimizers).
 
 use std::collections::{HashMap, HashSet};
@@ -115,6 +115,7 @@ pub mod bat;
 mod cma_es_method;
 pub mod cost;
 mod nelder_mead_method;
+pub mod objective;
 pub mod search;
 pub mod space;
 
@@ -122,5 +123,6 @@ pub use bat::*;
 use cma_es_method::*;
 pub use cost::*;
 use nelder_mead_method::*;
+pub use objective::*;
 pub use search::*;
 pub use space::*;

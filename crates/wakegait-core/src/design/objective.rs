@@ -1,0 +1,46 @@
+//! The objective of every search (DESIGN.md §9): apply a design d to the base case, simulate,
+//! take its wake structure W (the last cycle, relative to the body at the end of the run) and
+//! match it to the target W_d. One function, used by the CLI, Python and the tests, so a design
+//! is classified the same way everywhere: a design the parameter checks reject (e.g. a tip
+//! chord ≤ 0) or whose linkage does not close is infeasible; any other simulation failure or a
+//! layout mismatch is a failure.
+
+use super::*;
+use crate::NumericalError;
+use crate::simulation::{SimError, simulate};
+
+/// The wake structure W of a simulated case (`steps_per_cycle` output steps per gait cycle).
+pub fn wake_of(case: &CaseParams, steps_per_cycle: usize) -> Result<WakeStructure, SimError> {
+    let r = simulate(case, &mut |_| {})?;
+    Ok(WakeStructure::from_wake(
+        &r.final_wake,
+        &r.final_wing.body_position,
+        steps_per_cycle,
+    ))
+}
+
+/// One design evaluation: apply `x` (interface units) to `base`, simulate, compare W with
+/// `target` (already on the design's layout, see [`resample`]).
+pub fn objective(
+    space: &DesignSpace,
+    base: &CaseParams,
+    target: &WakeStructure,
+    steps_per_cycle: usize,
+    x: &[f64],
+) -> Evaluation {
+    let p = match space.apply(base, x) {
+        Ok(p) => p,
+        Err(reason) => return Evaluation::Infeasible(reason),
+    };
+    match wake_of(&p, steps_per_cycle) {
+        Ok(w) => match wake_match(&w, target) {
+            Ok(m) => Evaluation::Ok(m),
+            Err(e) => Evaluation::Failed(e.to_string()),
+        },
+        Err(SimError::Param(e)) => Evaluation::Infeasible(e.to_string()),
+        Err(SimError::Numerical(e @ NumericalError::LinkageOpen { .. })) => {
+            Evaluation::Infeasible(e.to_string())
+        }
+        Err(e) => Evaluation::Failed(e.to_string()),
+    }
+}
