@@ -94,7 +94,7 @@
 
 //!
 //! Layout: [`space`] (variables, bounds, applying d to a case), [`cost`] (J and resampling),
-//! [`objective`] (apply → simulate → W → match: the one objective), [`bat`] (the bat reference), [`mod@search`] (options, results, the memoized evaluator, grid),
+//! [`mod@objective`] (apply → simulate → W → match: the one objective), [`bat`] (the bat reference), [`mod@search`] (options, results, the memoized evaluator, grid),
 //! `nelder_mead_method` and `cma_es_method` (the two optimizers).
 
 use std::collections::{HashMap, HashSet};
