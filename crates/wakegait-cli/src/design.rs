@@ -342,8 +342,8 @@ pub fn target_input(target: &TargetSpec) -> Result<TargetInput, Failure> {
     })
 }
 
-/// The core's design objective and wake structure (one definition: [`design::objective`]).
-pub use wakegait_core::design::{objective as evaluate, wake_of};
+/// The core's design objective and wake structure (one definition: [`fn@wakegait_core::design::objective`]).
+pub use wakegait_core::design::objective::{objective as evaluate, wake_of};
 
 /// W_d on the design layout, plus the bat reference numbers if used.
 pub fn build_target(
