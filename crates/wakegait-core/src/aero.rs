@@ -106,8 +106,26 @@ pub struct AeroParams {
     /// free-flight loads of [`crate::dynamics`] do not include it (nor the profile drag) yet,
     /// and the trim model of [`crate::trim`] switches it off to predict that plant.
     pub pitching_couple: bool,
-    /// Lower bound on U_i [m/s] (a wing section moving edgewise at zero airspeed).
+    /// Lower bound on U_i [m/s] (a wing section moving edgewise at zero airspeed); set from
+    /// the flight speed by [`AeroParams::guard_for_speed`] (default: that of the paper case's
+    /// U = 1 m/s).
     pub min_airspeed: f64,
+}
+
+/// The airspeed guard as a fraction of the flight speed, U_i ≥ 0.05 U (README "Model choices"):
+/// a section moving edgewise at zero chordwise airspeed would divide by U_i in the lag states'
+/// input w_eff/U_i. The one place the rule is written (case files and the core alike).
+pub const MIN_AIRSPEED_FRACTION: f64 = 0.05;
+
+impl AeroParams {
+    /// These parameters with the airspeed guard of flight speed `speed` [m/s]:
+    /// `min_airspeed` = [`MIN_AIRSPEED_FRACTION`] · speed.
+    pub fn guard_for_speed(self, speed: f64) -> Self {
+        Self {
+            min_airspeed: MIN_AIRSPEED_FRACTION * speed,
+            ..self
+        }
+    }
 }
 
 impl Default for AeroParams {
@@ -119,7 +137,8 @@ impl Default for AeroParams {
             added_mass: true,
             profile_drag: 0.0,
             pitching_couple: true,
-            min_airspeed: 0.05,
+            // The guard of the default flight speed, crate::kinematics::BodyParams::default.
+            min_airspeed: MIN_AIRSPEED_FRACTION * 1.0,
         }
     }
 }

@@ -309,9 +309,9 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         density,
         profile_drag,
         added_mass: sr.added_mass.unwrap_or(AeroParams::default().added_mass),
-        min_airspeed: 0.05 * body.speed,
         ..AeroParams::default()
-    };
+    }
+    .guard_for_speed(body.speed);
 
     let wake = validate_wake(
         ctx,
