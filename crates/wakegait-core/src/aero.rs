@@ -64,6 +64,7 @@ use crate::kinematics::V3;
 /// Coefficients of the two-term exponential Wagner approximation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WagnerCoefficients {
+    /// Amplitudes ψ_1, ψ_2 (dimensionless).
     pub psi: [f64; 2],
     /// Exponents per semichord of travel.
     pub eps: [f64; 2],
@@ -97,6 +98,7 @@ pub struct AeroParams {
     pub density: f64,
     /// Sectional lift slope a0 [1/rad], thin airfoil 2π.
     pub lift_slope: f64,
+    /// Wagner-function approximation (default R. T. Jones').
     pub wagner: WagnerCoefficients,
     /// Include the non-circulatory loads: the added-mass normal force and pitching couple.
     pub added_mass: bool,
@@ -142,10 +144,13 @@ pub struct AeroInput {
 /// instead of three. The Fourier coefficients are `a = S⁻¹ Γ` ([`LiftingLine::fourier_coefficients`]).
 #[derive(Debug, Clone)]
 pub struct LiftingLine {
+    /// Model parameters.
     pub params: AeroParams,
+    /// Number of elements n.
     pub n: usize,
-    /// Chords c_i \[m\] and widths Δs_i \[m\].
+    /// Chords c_i \[m\], len = n.
     pub chord: Vec<f64>,
+    /// Element widths Δs_i \[m\], len = n.
     pub ds: Vec<f64>,
     /// S⁻¹, row-major n×n.
     sin_k_theta_inv: Vec<f64>,
@@ -169,6 +174,7 @@ pub struct AeroOutputs {
 use crate::integrator::matvec;
 
 impl LiftingLine {
+    /// The operator of `elements`: builds S⁻¹ and M = D S⁻¹ once.
     pub fn new(elements: &BladeElements, params: AeroParams) -> Self {
         let n = elements.n;
         let l = elements.total_arc_length;

@@ -92,9 +92,15 @@ pub enum CoreModel {
     /// Singular kernel; still finite (zero) on the segment's line and at its ends.
     None,
     /// Lamb–Oseen factor 1 − exp(−ρ²/r_c²). `radius` = r_c \[m\].
-    LambOseen { radius: f64 },
+    LambOseen {
+        /// Core radius r_c \[m\].
+        radius: f64,
+    },
     /// Vatistas n = 2 factor ρ²/sqrt(r_c⁴ + ρ⁴). `radius` = r_c \[m\].
-    Vatistas { radius: f64 },
+    Vatistas {
+        /// Core radius r_c \[m\].
+        radius: f64,
+    },
 }
 
 impl Default for CoreModel {
@@ -148,6 +154,7 @@ pub struct Segments {
 }
 
 impl Segments {
+    /// No segments, with room for `n` (and no per-segment core radii).
     pub fn with_capacity(n: usize) -> Self {
         Self {
             ax: Vec::with_capacity(n),
@@ -160,12 +167,15 @@ impl Segments {
             core_radius: Vec::new(),
         }
     }
+    /// Number of segments n.
     pub fn len(&self) -> usize {
         self.gamma.len()
     }
+    /// True if there are no segments.
     pub fn is_empty(&self) -> bool {
         self.gamma.is_empty()
     }
+    /// Removes all segments and core radii, keeping the capacity.
     pub fn clear(&mut self) {
         self.ax.clear();
         self.ay.clear();
@@ -230,6 +240,7 @@ pub struct Points {
 }
 
 impl Points {
+    /// No points, with room for `m`.
     pub fn with_capacity(m: usize) -> Self {
         Self {
             x: Vec::with_capacity(m),
@@ -237,9 +248,11 @@ impl Points {
             z: Vec::with_capacity(m),
         }
     }
+    /// Number of points m.
     pub fn len(&self) -> usize {
         self.x.len()
     }
+    /// True if there are no points.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
@@ -960,9 +973,11 @@ pub fn induced_velocity_serial(
 pub struct SplitMix64(u64);
 
 impl SplitMix64 {
+    /// A generator started from `seed`.
     pub fn new(seed: u64) -> Self {
         Self(seed)
     }
+    /// The next 64 uniformly distributed bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;

@@ -345,7 +345,12 @@ fn bounding_box(
 pub enum VorticityMethod {
     /// Closed-form Gaussian-smoothed filaments, binned ([`vorticity_on_grid`]). `sigma` = σ \[m\]
     /// (use σ = r_c to match a Lamb–Oseen core), `cutoff_sigmas` = cutoff distance / σ.
-    GaussianFilament { sigma: f64, cutoff_sigmas: f64 },
+    GaussianFilament {
+        /// Gaussian smoothing radius σ \[m\].
+        sigma: f64,
+        /// Cutoff distance in units of σ (dimensionless).
+        cutoff_sigmas: f64,
+    },
     /// Central-difference curl of the regularized velocity on the grid ([`curl_on_grid`]).
     /// Costs one full Biot–Savart evaluation per grid point.
     CurlOfVelocity,

@@ -74,7 +74,10 @@ pub enum Mount {
     /// from [`LinkageParams::default`] (DESIGN.md §4).
     Aerobat,
     /// A straight humerus hinged at y = ±`body_gap`/2, z = 0 \[m\] (0: on the centre line).
-    Straight { body_gap: f64 },
+    Straight {
+        /// Distance g between the two hinges \[m\].
+        body_gap: f64,
+    },
 }
 
 impl Mount {
@@ -116,7 +119,9 @@ pub enum Planform {
     /// Armwing with proximal chord `proximal_chord` \[m\] and distal leading-edge sweep
     /// `distal_sweep` \[rad\]; the tip chord follows from the mean-chord constraint.
     Armwing {
+        /// Proximal chord c_p \[m\].
         proximal_chord: f64,
+        /// Distal leading-edge sweep Λ_d \[rad\] (positive swept back).
         distal_sweep: f64,
     },
     /// Constant chord equal to the mean chord.
@@ -146,6 +151,7 @@ pub struct WingParams {
     pub mean_chord: f64,
     /// Proximal (root-to-wrist) span `l_p` \[m\], 0 < l_p < l.
     pub proximal_span: f64,
+    /// Planform shape of each wing (default rectangular).
     pub planform: Planform,
     /// Shoulder and humerus geometry, which sets the body gap (see the module docs).
     pub mount: Mount,
@@ -173,7 +179,9 @@ impl Default for WingParams {
 pub enum Segment {
     /// The body between the wing roots (the gap, see the module docs).
     Body,
+    /// Shoulder to wrist (span `l_p`).
     Proximal,
+    /// Wrist to tip (span `l_d`).
     Distal,
 }
 
@@ -196,7 +204,9 @@ pub struct Section {
     pub chord: f64,
     /// Leading-edge chordwise position in flat-segment coordinates \[m\] (positive forward).
     pub x_le: f64,
+    /// Segment the section lies on.
     pub segment: Segment,
+    /// Wing the section belongs to.
     pub side: Side,
 }
 
@@ -210,6 +220,7 @@ impl Section {
 /// A checked wing: planform functions of the span coordinate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wing {
+    /// The parameters it was checked from.
     pub params: WingParams,
     /// Arc length of one wing `l = l_p + l_d = (b − g)/2` \[m\].
     pub semi_span: f64,
@@ -447,6 +458,7 @@ pub struct BladeElements {
 }
 
 impl BladeElements {
+    /// Splits the span of `wing` into `n` elements (n even, ≥ 4, else a [`ParamError`]).
     pub fn new(wing: &Wing, n: usize) -> Result<Self, ParamError> {
         if n < 4 || !n.is_multiple_of(2) {
             return Err(ParamError::new(

@@ -60,11 +60,13 @@ use crate::NumericalError;
 use crate::geometry::{BladeElements, Mount, Section, Segment, Side, Wing};
 use crate::linkage::LinkageParams;
 
+/// A 3-vector in double precision: positions \[m\], velocities \[m/s\], unit directions.
 pub type V3 = Vector3<f64>;
 
 /// A truncated Fourier series of the gait phase, `q(φ) = mean + Σ_m (cos_m cos mφ + sin_m sin mφ)` \[rad\].
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FourierSeries {
+    /// Mean (constant term) \[rad\].
     pub mean: f64,
     /// Cosine coefficients for m = 1.. \[rad\].
     pub cos: Vec<f64>,
@@ -73,6 +75,7 @@ pub struct FourierSeries {
 }
 
 impl FourierSeries {
+    /// The constant `mean` \[rad\], no harmonics.
     pub fn constant(mean: f64) -> Self {
         Self {
             mean,
@@ -125,22 +128,34 @@ impl FourierSeries {
 /// Shape variables of one wing \[rad\] and their rates [rad/s].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ShapeState {
+    /// Humerus angle θ5 \[rad\].
     pub humerus: f64,
+    /// Radius angle θ6 \[rad\].
     pub radius: f64,
+    /// Distal sweep ψ \[rad\].
     pub sweep: f64,
+    /// Feathering α_f \[rad\].
     pub pitch: f64,
+    /// dθ5/dt \[rad/s\].
     pub humerus_rate: f64,
+    /// dθ6/dt \[rad/s\].
     pub radius_rate: f64,
+    /// dψ/dt \[rad/s\].
     pub sweep_rate: f64,
+    /// dα_f/dt \[rad/s\].
     pub pitch_rate: f64,
 }
 
 /// Fourier output functions of the four shape variables \[rad\].
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ShapeFunctions {
+    /// Humerus angle θ5(φ) \[rad\].
     pub humerus: FourierSeries,
+    /// Radius angle θ6(φ) \[rad\].
     pub radius: FourierSeries,
+    /// Distal sweep ψ(φ) \[rad\].
     pub sweep: FourierSeries,
+    /// Feathering α_f(φ) \[rad\].
     pub pitch: FourierSeries,
 }
 
@@ -149,12 +164,16 @@ pub struct ShapeFunctions {
 pub enum Morphing {
     /// No folding: the radius follows the humerus (the flap angle), no sweep; feathering allowed.
     Rigid {
+        /// Flap angle θ5 = θ6(φ) \[rad\].
         flap: FourierSeries,
+        /// Feathering α_f(φ) \[rad\].
         pitch: FourierSeries,
     },
     /// Humerus and radius from Fourier series; no sweep, no feathering.
     OneAxis {
+        /// Humerus angle θ5(φ) \[rad\].
         humerus: FourierSeries,
+        /// Radius angle θ6(φ) \[rad\].
         radius: FourierSeries,
     },
     /// All four shape variables from Fourier series.
@@ -265,9 +284,11 @@ pub mod presets {
             sin: c.2.iter().map(|v| v.to_radians()).collect(),
         }
     }
+    /// Humerus θ5(φ) of [`HUMERUS_DEG`] \[rad\].
     pub fn humerus() -> FourierSeries {
         series(HUMERUS_DEG)
     }
+    /// Radius θ6(φ) of [`RADIUS_DEG`] \[rad\].
     pub fn radius() -> FourierSeries {
         series(RADIUS_DEG)
     }
@@ -282,12 +303,15 @@ pub mod presets {
             sin: vec![-a * p0.cos()],
         }
     }
+    /// Three-axes feathering α_f(φ) of [`PITCH_AMPLITUDE_DEG`] \[rad\].
     pub fn pitch() -> FourierSeries {
         lagged_sine(0.0, PITCH_AMPLITUDE_DEG)
     }
+    /// Three-axes distal sweep ψ(φ) of [`SWEEP_AMPLITUDE_DEG`] \[rad\].
     pub fn sweep() -> FourierSeries {
         lagged_sine(0.5 * SWEEP_AMPLITUDE_DEG, 0.5 * SWEEP_AMPLITUDE_DEG)
     }
+    /// The default three-axes output functions: all four of the above.
     pub fn three_axes() -> ShapeFunctions {
         ShapeFunctions {
             humerus: humerus(),
@@ -308,7 +332,9 @@ pub struct GaitParams {
     pub frequency: f64,
     /// Gait phase at t = 0, φ_0 \[rad\].
     pub phase_offset: f64,
+    /// Morphing of the left wing (body y > 0).
     pub left: Morphing,
+    /// Morphing of the right wing (body y < 0).
     pub right: Morphing,
 }
 
@@ -322,6 +348,7 @@ impl GaitParams {
             right: morphing,
         }
     }
+    /// Gait period 1/f \[s\].
     pub fn period(&self) -> f64 {
         1.0 / self.frequency
     }
@@ -468,32 +495,47 @@ impl Default for BodyParams {
 /// element edge (len n + 1).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct WingState {
-    /// Time \[s\] and gait phase \[rad\].
+    /// Time t \[s\].
     pub t: f64,
+    /// Gait phase φ \[rad\].
     pub phase: f64,
+    /// Shape variables of the left wing.
     pub left: ShapeState,
+    /// Shape variables of the right wing.
     pub right: ShapeState,
     /// Body origin (shoulder midpoint) p_b \[m\].
     pub body_position: V3,
-    /// Quarter-chord, three-quarter-chord and mid-chord points of the elements \[m\].
+    /// Quarter-chord points of the elements \[m\], len = n.
     pub quarter_chord: Vec<V3>,
+    /// Three-quarter-chord points of the elements \[m\], len = n.
     pub three_quarter_chord: Vec<V3>,
+    /// Mid-chord points of the elements \[m\], len = n.
     pub mid_chord: Vec<V3>,
-    /// Relative air velocity V_rel = −v_I at those points [m/s].
+    /// Relative air velocity V_rel = −v_I at the quarter-chord points \[m/s\], len = n.
     pub vrel_quarter_chord: Vec<V3>,
+    /// Relative air velocity at the three-quarter-chord points \[m/s\], len = n.
     pub vrel_three_quarter_chord: Vec<V3>,
+    /// Relative air velocity at the mid-chord points \[m/s\], len = n.
     pub vrel_mid_chord: Vec<V3>,
-    /// Unit chord (towards the leading edge), span (increasing s) and normal vectors.
+    /// Unit chord vectors e_c (towards the leading edge), len = n.
     pub e_chord: Vec<V3>,
+    /// Unit span vectors e_s (towards increasing s), len = n.
     pub e_span: Vec<V3>,
+    /// Unit normals n = e_c × e_s, len = n.
     pub normal: Vec<V3>,
-    /// Quarter-chord point of the left wing's tip and its velocity in the body frame \[m\],
-    /// [m/s] (what splits the cycle into half-strokes, DESIGN.md §2).
+    /// Quarter-chord point of the left wing's tip in the body frame \[m\].
     pub left_tip: V3,
+    /// Velocity of [`WingState::left_tip`] in the body frame \[m/s\] (what splits the cycle
+    /// into half-strokes, DESIGN.md §2).
     pub left_tip_velocity: V3,
-    /// Edge points: leading edge, quarter chord and trailing edge \[m\], len n + 1.
+    /// Leading-edge points of the element edges \[m\], len = n + 1 (empty with
+    /// [`Detail::Elements`]).
     pub edge_leading: Vec<V3>,
+    /// Quarter-chord points of the element edges \[m\], len = n + 1 (empty with
+    /// [`Detail::Elements`]).
     pub edge_quarter_chord: Vec<V3>,
+    /// Trailing-edge points of the element edges \[m\], len = n + 1 (empty with
+    /// [`Detail::Elements`]).
     pub edge_trailing: Vec<V3>,
 }
 
@@ -633,9 +675,13 @@ pub enum Detail {
 /// Evaluates the wing's pose and velocities at any time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Kinematics {
+    /// The checked wing pair.
     pub wing: Wing,
+    /// Blade elements of the wing pair (n elements).
     pub elements: BladeElements,
+    /// The gait: frequency, phase offset and each wing's morphing.
     pub gait: GaitParams,
+    /// Body motion of the constrained mode.
     pub body: BodyParams,
 }
 
@@ -820,6 +866,7 @@ impl Kinematics {
         Ok(pose.point(&self.wing.section(r, Side::Left), fraction, lp))
     }
 
+    /// A new [`WingState`] at time `t` \[s\], element edges included.
     pub fn evaluate(&self, t: f64) -> Result<WingState, NumericalError> {
         let mut s = WingState::default();
         self.evaluate_into(t, &mut s)?;

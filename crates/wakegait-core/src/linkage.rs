@@ -29,23 +29,47 @@ type V2 = [f64; 2];
 /// Link lengths \[mm\], ground pivots \[mm\] and the humerus bend \[rad\] of the linkage.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkageParams {
+    /// Crank length L1 (term `L1 e(θ1)`, loops 1 and 2) \[mm\].
     pub l1: f64,
+    /// Link 2 from the crank tip to the humerus joint, L2a (loop 1) \[mm\].
     pub l2a: f64,
+    /// Link 2 offset `(L2b, L2c)` from the crank tip to link 4's joint, along-link component L2b
+    /// (loop 2) \[mm\].
     pub l2b: f64,
+    /// Link 2 offset `(L2b, L2c)` from the crank tip to link 4's joint, transverse component L2c
+    /// (loop 2) \[mm\].
     pub l2c: f64,
+    /// Humerus (link 3) offset `(L3a + L3c sin α3, L3c cos α3)` from P5 to the elbow, length
+    /// L3a (loop 3) \[mm\].
     pub l3a: f64,
+    /// Humerus offset `(−L3b, L3c)` from P5 to link 2's joint, component L3b (loop 1) \[mm\].
     pub l3b: f64,
+    /// Humerus offset `(−L3b, L3c)` from P5 to link 2's joint, component L3c (loop 1; also the bent
+    /// humerus of [`crate::geometry::Mount::Aerobat`]) \[mm\].
     pub l3c: f64,
+    /// Link 4 length L4 (term `L4 e(θ3)`, loop 2) \[mm\].
     pub l4: f64,
+    /// Link 5 offset `(−L5a, L5b)` from P8 to link 4's joint, component L5a (loop 2) \[mm\].
     pub l5a: f64,
+    /// Link 5 offset `(−L5a, L5b)` from P8 to link 4's joint, component L5b (loop 2) \[mm\].
     pub l5b: f64,
+    /// Link 5 offset `(L5c, L5d)` from P8 to link 6's joint, component L5c (loop 3) \[mm\].
     pub l5c: f64,
+    /// Link 5 offset `(L5c, L5d)` from P8 to link 6's joint, component L5d (loop 3) \[mm\].
     pub l5d: f64,
+    /// Link 6 length L6 (term `L6 e(θ9)`, loop 3) \[mm\].
     pub l6: f64,
+    /// Radius (link 7) offset `(L7b, L7c)` from the elbow to link 6's joint, component L7b
+    /// (loop 3) \[mm\].
     pub l7b: f64,
+    /// Radius (link 7) offset `(L7b, L7c)` from the elbow to link 6's joint, component L7c
+    /// (loop 3) \[mm\].
     pub l7c: f64,
+    /// Ground pivot P1 of the crank (y, z) \[mm\].
     pub p1: V2,
+    /// Ground pivot P5 of the humerus, the shoulder (y, z) \[mm\].
     pub p5: V2,
+    /// Ground pivot P8 of link 5 (y, z) \[mm\].
     pub p8: V2,
     /// Humerus bend α3 \[rad\].
     pub alpha3: f64,
@@ -87,21 +111,33 @@ pub const DEFAULT_BRANCHES: [f64; 3] = [1.0, 1.0, 1.0];
 /// All loop angles \[rad\] and their rates [rad/s] at one crank angle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LinkageState {
-    /// θ1 (crank), θ2, θ3, θ5 (humerus), θ6 (radius), θ8, θ9 \[rad\].
+    /// Crank angle θ1 \[rad\].
     pub theta1: f64,
+    /// Angle θ2 of link 2 \[rad\].
     pub theta2: f64,
+    /// Angle θ3 of link 4 \[rad\].
     pub theta3: f64,
+    /// Humerus angle θ5 \[rad\].
     pub theta5: f64,
+    /// Radius angle θ6 \[rad\].
     pub theta6: f64,
+    /// Angle θ8 of link 5 about P8 \[rad\].
     pub theta8: f64,
+    /// Angle θ9 of link 6 \[rad\].
     pub theta9: f64,
-    /// Rates of the same angles [rad/s] for the given crank rate.
+    /// Crank rate dθ1/dt \[rad/s\] (the given one).
     pub rate1: f64,
+    /// dθ2/dt \[rad/s\].
     pub rate2: f64,
+    /// dθ3/dt \[rad/s\].
     pub rate3: f64,
+    /// Humerus rate dθ5/dt \[rad/s\].
     pub rate5: f64,
+    /// Radius rate dθ6/dt \[rad/s\].
     pub rate6: f64,
+    /// dθ8/dt \[rad/s\].
     pub rate8: f64,
+    /// dθ9/dt \[rad/s\].
     pub rate9: f64,
 }
 

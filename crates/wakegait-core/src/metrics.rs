@@ -27,7 +27,9 @@ use crate::wake::{Wake, WakeParams};
 /// Which half of the gait cycle a step belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HalfStroke {
+    /// The left wing's tip moves down in the body frame (ż_tip < 0).
     Down,
+    /// The left wing's tip moves up or is at rest (ż_tip ≥ 0).
     Up,
 }
 
@@ -50,21 +52,29 @@ impl HalfStroke {
 /// Shed vortex strengths over one cycle.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct VortexStrengths {
-    /// Peak |Γ| over the downstroke and over the upstroke [m²/s].
+    /// Peak |Γ| over the downstroke \[m²/s\].
     pub downstroke: f64,
+    /// Peak |Γ| over the upstroke \[m²/s\].
     pub upstroke: f64,
-    /// Sign (+1 or −1) of the circulation at those peaks: +1 is lift-producing (DESIGN.md §5).
+    /// Sign (+1 or −1) of the circulation at the downstroke peak: +1 is lift-producing
+    /// (DESIGN.md §5).
     pub downstroke_sign: f64,
+    /// Sign (+1 or −1) of the circulation at the upstroke peak.
     pub upstroke_sign: f64,
-    /// Mean of the spanwise peak |Γ| over each half-stroke [m²/s].
+    /// Mean of the spanwise peak |Γ| over the downstroke \[m²/s\].
     pub mean_downstroke: f64,
+    /// Mean of the spanwise peak |Γ| over the upstroke \[m²/s\].
     pub mean_upstroke: f64,
-    /// Largest positive and largest negative Γ_i over the whole cycle [m²/s]: the
-    /// lift-producing and the negative-lift tip-vortex circulations, whatever the half-stroke.
+    /// Largest positive Γ_i over the whole cycle \[m²/s\] (≥ 0): the lift-producing
+    /// tip-vortex circulation, whatever the half-stroke.
+    ///
     /// The bound circulation lags the kinematics (the unsteady Kutta–Joukowski lag c/U is
     /// 0.15 s against a 0.5 s period in the paper case), so the early upstroke still sheds
-    /// downstroke-signed circulation; these two separate the vortices by sign instead of time.
+    /// downstroke-signed circulation; this and `peak_negative` separate the vortices by sign
+    /// instead of time.
     pub peak_positive: f64,
+    /// Largest −Γ_i over the whole cycle \[m²/s\] (≥ 0, a magnitude): the negative-lift
+    /// tip-vortex circulation, whatever the half-stroke (see `peak_positive`).
     pub peak_negative: f64,
     /// Fraction of the cycle spent in the downstroke.
     pub downstroke_fraction: f64,
@@ -121,8 +131,9 @@ pub fn vortex_strengths(cycle: &[StepRecord]) -> VortexStrengths {
 pub struct HalfStrokeVolumes {
     /// ω_x levels [1/s]; a positive level encloses ω_x ≥ level, a negative one ω_x ≤ level.
     pub levels: Vec<f64>,
-    /// Volume inside each level of the downstroke's and of the upstroke's wake \[m³\].
+    /// Volume inside each level of the downstroke's wake \[m³\], len = `levels.len()`.
     pub downstroke: Vec<f64>,
+    /// Volume inside each level of the upstroke's wake \[m³\], len = `levels.len()`.
     pub upstroke: Vec<f64>,
 }
 

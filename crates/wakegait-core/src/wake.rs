@@ -85,9 +85,15 @@ pub enum WakeMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AgeLimit {
     /// Old rows stop moving but still induce velocity.
-    Freeze { max_age_steps: usize },
+    Freeze {
+        /// Age limit in time steps.
+        max_age_steps: usize,
+    },
     /// Old rows are removed.
-    Drop { max_age_steps: usize },
+    Drop {
+        /// Age limit in time steps.
+        max_age_steps: usize,
+    },
 }
 
 /// Use of the left–right mirror symmetry of the flow (see the module docs).
@@ -227,11 +233,13 @@ pub const DEFAULT_FREEZE_AFTER_CYCLES: Option<f64> = Some(1.0);
 /// Wake parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WakeParams {
+    /// How the wake moves (default free).
     pub mode: WakeMode,
     /// Vortex core of all segments; default Lamb–Oseen r_c = 0.01 m (≈ 0.07 c̄, DESIGN.md §6).
     pub core: CoreModel,
     /// Direct or tree summation of the Biot–Savart sums (default: automatic).
     pub summation: Summation,
+    /// What happens to old rows (default None: rows never age out).
     pub age_limit: Option<AgeLimit>,
     /// Whether a symmetric case evaluates only one half of the wake (default: auto).
     pub symmetry: Symmetry,
@@ -309,6 +317,7 @@ pub struct BoundLattice<'a> {
 }
 
 impl Wake {
+    /// An empty wake with `columns` points per row (n + 1).
     pub fn new(columns: usize) -> Self {
         Self {
             columns,
@@ -639,6 +648,7 @@ impl Wake {
 /// the body origin at the end of the run.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct WakeStructure {
+    /// Number of rows.
     pub rows: usize,
     /// Points per row (n + 1).
     pub columns: usize,
