@@ -115,7 +115,9 @@ pub struct MassProperties {
     pub body_com: V3,
     /// Core body principal moments of inertia about its COM along body x, y, z [kg·m²].
     pub body_inertia: V3,
+    /// Proximal (arm-wing) segment of each wing.
     pub proximal: SegmentMass,
+    /// Distal (hand-wing) segment of each wing.
     pub distal: SegmentMass,
 }
 
@@ -179,8 +181,9 @@ impl MassProperties {
 pub struct Composite {
     /// Total mass M \[kg\].
     pub mass: f64,
-    /// System centre of mass r_c \[m\] and its rate ṙ_c [m/s].
+    /// System centre of mass r_c \[m\].
     pub com: V3,
+    /// Rate of the system centre of mass ṙ_c \[m/s\].
     pub com_rate: V3,
     /// Inertia about the system COM J [kg·m²].
     pub inertia: Matrix3<f64>,
@@ -310,8 +313,11 @@ pub fn system_momentum(
 ///   moves the hand wing's lift aft or forward, the pitch-moment control of the primer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Primer {
+    /// Gait frequency f \[Hz\].
     pub frequency: f64,
+    /// Scale κ of the oscillating part of every Fourier shape variable \[-\].
     pub amplitude_scale: f64,
+    /// Offset Δψ of the mean distal sweep \[rad\].
     pub sweep_offset: f64,
 }
 
@@ -323,9 +329,11 @@ pub const PRIMER_NAMES: [&str; PRIMER_LEN] =
     ["frequency_hz", "amplitude_scale", "sweep_offset_deg"];
 
 impl Primer {
+    /// The components (f \[Hz\], κ \[-\], Δψ \[rad\]), in [`PRIMER_NAMES`] order.
     pub fn to_array(&self) -> [f64; PRIMER_LEN] {
         [self.frequency, self.amplitude_scale, self.sweep_offset]
     }
+    /// The primer of components `a` in [`Primer::to_array`] order and units.
     pub fn from_array(a: [f64; PRIMER_LEN]) -> Self {
         Self {
             frequency: a[0],
@@ -416,6 +424,7 @@ pub enum FlightDynamics {
 /// Everything free flight adds to a [`CaseParams`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct FreeFlightParams {
+    /// Mass properties of the robot.
     pub mass: MassProperties,
     /// Initial body state (position, attitude, origin velocity, body rate).
     pub initial: BodyState,
@@ -430,7 +439,9 @@ pub struct FreeFlightParams {
 pub struct CycleStart {
     /// Index of the cycle about to start (0 = first).
     pub cycle: usize,
+    /// Time of the cycle start \[s\].
     pub t: f64,
+    /// Body state at the cycle start.
     pub body: BodyState,
     /// Primer of the cycle that just ended.
     pub primer: Primer,
@@ -439,21 +450,26 @@ pub struct CycleStart {
 /// One body sample per time step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrajectorySample {
+    /// Time \[s\].
     pub t: f64,
+    /// Body state at `t`.
     pub body: BodyState,
     /// Roll, pitch, yaw \[rad\] (see the module docs).
     pub euler: [f64; 3],
+    /// Primer in effect over the step ending at `t`.
     pub primer: Primer,
     /// System centre of mass (inertial) \[m\].
     pub com: V3,
-    /// Linear and angular (about the COM) momentum of the robot, inertial frame.
+    /// Linear momentum P of the robot, inertial frame \[kg·m/s\].
     pub momentum: V3,
+    /// Angular momentum H of the robot about its centre of mass, inertial frame \[kg·m²/s\].
     pub angular_momentum: V3,
 }
 
 /// A free-flight run: the usual result (loads, wake) plus the body's trajectory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FreeFlightResult {
+    /// Loads, snapshots and the final wake, as in a constrained run.
     pub result: SimulationResult,
     /// len steps + 1.
     pub trajectory: Vec<TrajectorySample>,

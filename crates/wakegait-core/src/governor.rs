@@ -37,8 +37,9 @@ pub struct GovernorParams {
     pub pitch_band: (f64, f64),
     /// Sink-rate band (sink = −ż, positive down) [m/s].
     pub sink_band: (f64, f64),
-    /// Primer bounds.
+    /// Lower primer bounds, per component.
     pub lower: Primer,
+    /// Upper primer bounds, per component.
     pub upper: Primer,
     /// Prediction horizon \[cycles\] (≥ 1).
     pub horizon_cycles: usize,
@@ -51,8 +52,11 @@ pub struct GovernorParams {
 /// The linearized cycle-averaged model around a trim point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrimModel {
+    /// Trim flight speed U \[m/s\].
     pub speed: f64,
+    /// Trim body pitch θ* \[rad\].
     pub pitch: f64,
+    /// Trim primer ω*.
     pub primer: Primer,
     /// ∂(a_x, a_z, q̇)/∂(θ, f, κ, Δψ).
     pub jacobian: [[f64; 4]; 3],
@@ -97,7 +101,9 @@ impl TrimModel {
 /// The governor: parameters, model and its decisions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Governor {
+    /// Constraints and horizon.
     pub params: GovernorParams,
+    /// The linearized model of the predictions.
     pub model: TrimModel,
     /// One entry per decision: (cycle, primer chosen, predicted constraints satisfiable).
     pub log: Vec<(usize, Primer, bool)>,
@@ -137,6 +143,7 @@ fn predict(
 }
 
 impl Governor {
+    /// A governor with an empty log.
     pub fn new(params: GovernorParams, model: TrimModel) -> Self {
         Self {
             params,

@@ -53,11 +53,17 @@ pub struct SolverParams {
 /// Everything that defines one simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaseParams {
+    /// Wing pair: planform, span and mount.
     pub wing: WingParams,
+    /// Gait: frequency, phase offset and each wing's morphing.
     pub gait: GaitParams,
+    /// Prescribed body motion: flight speed, pitch attitude, heave.
     pub body: BodyParams,
+    /// Aerodynamic model parameters.
     pub aero: AeroParams,
+    /// Time discretization.
     pub solver: SolverParams,
+    /// Wake model parameters.
     pub wake: WakeParams,
     /// Steps at which a full snapshot (wing + wake) is kept for output, ascending.
     pub snapshot_steps: Vec<usize>,
@@ -87,21 +93,27 @@ impl CaseParams {
 /// Loads and shape at one time step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepRecord {
+    /// Step index m (0 = the initial state at t = 0).
     pub step: usize,
-    /// Time \[s\] and gait phase \[rad\].
+    /// Time t_m \[s\].
     pub t: f64,
+    /// Gait phase φ \[rad\].
     pub phase: f64,
+    /// Shape variables of the left wing \[rad\] and their rates \[rad/s\].
     pub left: ShapeState,
+    /// Shape variables of the right wing \[rad\] and their rates \[rad/s\].
     pub right: ShapeState,
-    /// Total force \[N\] and moment about the body origin [N·m], inertial frame.
+    /// Total aerodynamic force \[N\], inertial frame.
     pub force: V3,
+    /// Total aerodynamic moment about the body origin \[N·m\], inertial frame.
     pub moment: V3,
     /// Γ_i [m²/s], len n.
     pub gamma: Vec<f64>,
     /// Circulatory lift coefficient C_L,i, len n.
     pub lift_coefficient: Vec<f64>,
-    /// Left wing tip (quarter chord) and its velocity in the body frame \[m\], [m/s].
+    /// Left wing tip (quarter chord) in the body frame \[m\].
     pub left_tip: V3,
+    /// Velocity of the left wing tip (quarter chord) in the body frame \[m/s\].
     pub left_tip_velocity: V3,
     /// Aerodynamic power of the flapping motion \[W\] (DESIGN.md §12): P = −Σ F_i·(v_i − v_ref)
     /// over the element forces at their points of action (circulatory and profile drag at the
@@ -118,10 +130,15 @@ pub struct StepRecord {
 /// Wing and wake at one saved step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
+    /// Step index m of the snapshot.
     pub step: usize,
+    /// Time t_m \[s\].
     pub t: f64,
+    /// Wing state at t_m (inertial frame).
     pub wing: WingState,
+    /// Circulation Γ_i of each element \[m²/s\], len n.
     pub gamma: Vec<f64>,
+    /// The shed wake at t_m, after this step's shedding.
     pub wake: Wake,
     /// Induced velocity at the wake points [m/s] (free wake only; empty otherwise).
     pub wake_velocity: Vec<V3>,
@@ -130,16 +147,22 @@ pub struct Snapshot {
 /// Progress reported to an observer after every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
+    /// Steps done so far (1 ..= `steps`).
     pub step: usize,
+    /// Total steps of the run.
     pub steps: usize,
+    /// Number of wake points after this step.
     pub wake_points: usize,
 }
 
 /// The result of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulationResult {
+    /// Blade elements of the run (n elements).
     pub elements: BladeElements,
+    /// The checked wing.
     pub wing: Wing,
+    /// Time step Δt \[s\].
     pub time_step: f64,
     /// Integrator steps per output step: always 1. The Rosenbrock-W scheme of
     /// [`crate::integrator`] is stable at any Δt (the explicit RK4 it replaced needed sub-steps
@@ -147,9 +170,11 @@ pub struct SimulationResult {
     pub substeps: usize,
     /// One record per step, including t = 0 (len steps + 1).
     pub records: Vec<StepRecord>,
+    /// Snapshots at the [`CaseParams::snapshot_steps`] within the run, ascending.
     pub snapshots: Vec<Snapshot>,
-    /// The final wing state and the wake at the end of the run.
+    /// The wing state at the end of the run.
     pub final_wing: WingState,
+    /// The wake at the end of the run.
     pub final_wake: Wake,
 }
 
@@ -450,8 +475,10 @@ pub fn stable_substeps(
 /// Any failure of [`simulate`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
+    /// An invalid parameter.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// A numerical failure during the run (blow-up).
     #[error(transparent)]
     Numerical(#[from] NumericalError),
 }

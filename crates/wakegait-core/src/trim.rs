@@ -38,8 +38,9 @@ use crate::wake::WakeMode;
 pub struct TrimParams {
     /// Body pitch bounds \[rad\].
     pub pitch_bounds: (f64, f64),
-    /// Primer bounds (lower, upper), in [`Primer::to_array`] order.
+    /// Lower primer bounds, per component.
     pub primer_lower: Primer,
+    /// Upper primer bounds, per component.
     pub primer_upper: Primer,
     /// Residual tolerance per component (m/s², m/s², 1/s²).
     pub tolerance: f64,
@@ -54,18 +55,23 @@ pub struct TrimParams {
 /// The trim's answer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrimResult {
+    /// True if every residual component is below [`TrimParams::tolerance`].
     pub trimmed: bool,
+    /// Primer at the returned point (the trim primer ω* when `trimmed`).
     pub primer: Primer,
     /// Body pitch \[rad\].
     pub body_pitch: f64,
     /// [a_x m/s², a_z m/s², q̇ 1/s²] at `primer`, `body_pitch`.
     pub residual: [f64; 3],
-    /// Cycle-mean lift and thrust at the returned point \[N\], and the weight M g \[N\].
+    /// Cycle-mean lift F̄_z at the returned point \[N\].
     pub mean_lift: f64,
+    /// Cycle-mean thrust F̄_x at the returned point \[N\].
     pub mean_thrust: f64,
+    /// Weight M g \[N\].
     pub weight: f64,
-    /// Largest cycle-mean lift met during the search \[N\] and where.
+    /// Largest cycle-mean lift met during the search \[N\].
     pub max_lift: f64,
+    /// Primer at which `max_lift` was met.
     pub max_lift_primer: Primer,
     /// Evaluations (constrained runs) made.
     pub evaluations: usize,
@@ -78,9 +84,11 @@ pub struct TrimResult {
 /// The cycle-mean balance at one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleMean {
-    /// [a_x, a_z, q̇].
+    /// \[a_x, a_z, q̇\] (m/s², m/s², 1/s²).
     pub acceleration: [f64; 3],
+    /// Cycle-mean aerodynamic force along inertial +z, F̄_z \[N\].
     pub lift: f64,
+    /// Cycle-mean aerodynamic force along inertial +x, F̄_x \[N\].
     pub thrust: f64,
 }
 

@@ -103,6 +103,8 @@ impl Default for BatReference {
 /// for the tip path and the projected span. Fixed, so the bat gait does not depend on the
 /// design case's element count.
 pub const SCALING_ELEMENTS: usize = 80;
+/// Coarse blade elements of the bat scaling: tip path and projected span (see
+/// [`SCALING_ELEMENTS`]).
 pub const SCALING_ELEMENTS_COARSE: usize = 8;
 
 /// The bat reference at the robot's flight condition.
@@ -110,17 +112,21 @@ pub const SCALING_ELEMENTS_COARSE: usize = 8;
 pub struct ScaledBat {
     /// The simulation case of the bat gait (the robot's solver, wake and flight settings).
     pub params: CaseParams,
-    /// Bat wingbeat frequency \[Hz\], stroke amplitude (peak to peak) \[deg\], tip excursion \[m\].
+    /// Bat wingbeat frequency f \[Hz\].
     pub bat_frequency_hz: f64,
+    /// Bat stroke amplitude θ, peak to peak \[deg\].
     pub bat_stroke_amplitude_deg: f64,
+    /// Bat tip excursion A = b sin(θ/2) \[m\].
     pub bat_tip_excursion_m: f64,
     /// St = f A / U of the bat, matched by the robot-size gait [-].
     pub strouhal: f64,
     /// Peak-to-peak tip excursion of the scaled gait \[m\].
     pub tip_excursion_m: f64,
-    /// Humerus amplitude B, fold angle E and upstroke feathering F \[deg\] of the scaled gait.
+    /// Humerus amplitude B of the scaled gait \[deg\].
     pub flap_amplitude_deg: f64,
+    /// Fold angle E of the scaled gait \[deg\].
     pub fold_deg: f64,
+    /// Upstroke feathering F of the scaled gait \[deg\].
     pub feather_deg: f64,
     /// Achieved projected-span ratio mid-upstroke / mid-downstroke [-].
     pub upstroke_span_ratio: f64,

@@ -44,6 +44,7 @@ pub struct Record {
     pub index: usize,
     /// Design vector in interface units, len = dim.
     pub x: Vec<f64>,
+    /// Outcome of the evaluation.
     pub evaluation: Evaluation,
     /// Wall time of the evaluation \[s\] (not used by the search).
     pub wall_time_s: f64,
@@ -127,8 +128,11 @@ impl Default for CmaEsOptions {
 /// The search algorithm.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Method {
+    /// Grid sweep over the box.
     Grid(GridOptions),
+    /// Bounded Nelder–Mead simplex search.
     NelderMead(NelderMeadOptions),
+    /// CMA-ES (covariance matrix adaptation evolution strategy).
     CmaEs(CmaEsOptions),
 }
 
@@ -146,6 +150,7 @@ impl Method {
 /// What to search with and for how long.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SearchOptions {
+    /// The algorithm and its options.
     pub method: Method,
     /// Most distinct designs evaluated (known ones included).
     pub max_evaluations: usize,
@@ -163,6 +168,7 @@ pub enum StopReason {
 }
 
 impl StopReason {
+    /// A short description for logs and reports.
     pub fn name(self) -> &'static str {
         match self {
             Self::GridComplete => "grid complete",
@@ -179,9 +185,11 @@ pub struct SearchResult {
     pub best: Option<Record>,
     /// Every distinct design of this search in request order (reused ones included).
     pub records: Vec<Record>,
-    /// Designs evaluated now / taken from `known`.
+    /// Designs evaluated by this search.
     pub new_evaluations: usize,
+    /// Designs taken from `known` instead of evaluated.
     pub reused_evaluations: usize,
+    /// Why the search stopped.
     pub stop: StopReason,
     /// Optimizer iterations (NM iterations, CMA-ES generations, 1 for a grid).
     pub iterations: usize,
@@ -190,21 +198,35 @@ pub struct SearchResult {
 /// Design-space, option, layout and target errors.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DesignError {
+    /// An invalid design space (`design.variables`), with the reason.
     #[error("design.variables: {0}")]
     Space(String),
+    /// An invalid search option.
     #[error("design.{field}: {message}")]
-    Option { field: String, message: String },
+    Option {
+        /// The option's key under `design.`.
+        field: String,
+        /// What is wrong or allowed.
+        message: String,
+    },
+    /// Simulated and target wake structures with different layouts.
     #[error(
         "wake layouts differ: {rows} x {columns} simulated, {target_rows} x {target_columns} target (resample the target first)"
     )]
     Layout {
+        /// Rows of the simulated wake structure.
         rows: usize,
+        /// Columns of the simulated wake structure.
         columns: usize,
+        /// Rows of the target.
         target_rows: usize,
+        /// Columns of the target.
         target_columns: usize,
     },
+    /// An unusable design target (too small, or a layout it cannot be resampled onto).
     #[error("design target: {0}")]
     Target(String),
+    /// The bat reference gait could not be built, with the reason.
     #[error("bat reference: {0}")]
     BatReference(String),
 }

@@ -10,13 +10,18 @@ use super::*;
 /// A shape variable of DESIGN.md §4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ShapeVariable {
+    /// Humerus angle θ5 of the proximal segment (the flap of a rigid wing).
     Humerus,
+    /// Radius angle θ6 of the distal segment.
     Radius,
+    /// Distal sweep ψ.
     Sweep,
+    /// Feathering α_f about the spanwise axis (the pitch of a rigid wing).
     Pitch,
 }
 
 impl ShapeVariable {
+    /// Every shape variable, in canonical order.
     pub const ALL: [ShapeVariable; 4] = [Self::Humerus, Self::Radius, Self::Sweep, Self::Pitch];
 
     /// The case-file name (`gait.shape.<name>`).
@@ -42,8 +47,10 @@ pub enum Coefficient {
 }
 
 impl Coefficient {
+    /// Every coefficient, in canonical order.
     pub const ALL: [Coefficient; 3] = [Self::Mean, Self::Amplitude, Self::Phase];
 
+    /// The name in `[design.variables]` keys (`<shape>_<name>_deg`).
     pub fn name(self) -> &'static str {
         match self {
             Self::Mean => "mean",
@@ -62,7 +69,9 @@ pub enum DesignVariable {
     DistalSweep,
     /// A Fourier coefficient of a shape variable's output function \[deg\].
     Shape {
+        /// The shape variable.
         variable: ShapeVariable,
+        /// The coefficient of its output function.
         coefficient: Coefficient,
     },
     /// Kinetic Sculpture link-length scale [-].
@@ -130,8 +139,11 @@ impl DesignVariable {
 /// A variable with its box bounds `lower < upper` (interface units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
+    /// The design variable.
     pub variable: DesignVariable,
+    /// Lower bound, in the variable's interface unit ([`DesignVariable::unit`]).
     pub lower: f64,
+    /// Upper bound, in the variable's interface unit.
     pub upper: f64,
 }
 
@@ -170,10 +182,12 @@ impl DesignSpace {
         Ok(Self { bounds })
     }
 
+    /// The variables with their bounds, in canonical order.
     pub fn bounds(&self) -> &[Bounds] {
         &self.bounds
     }
 
+    /// Number of design variables k (the length of a design vector).
     pub fn dim(&self) -> usize {
         self.bounds.len()
     }
