@@ -22,6 +22,8 @@
 //! | [`metrics`] | shed vortex strength per half-stroke (§12) |
 //! | [`design`] | gait design: wake-matching cost and search (§9) |
 
+#![warn(missing_docs)]
+
 pub mod aero;
 pub mod biot_savart;
 pub mod biot_savart_f32;
