@@ -51,7 +51,7 @@
 //!
 //! **Precision.** With [`Precision::F32`] the direct sums of the free wake run in single
 //! precision (positions and the time integration stay f64): relative velocity errors ≈ 1e-6,
-//! far below the wake's time-discretization error (README, "Free-wake tangling").
+//! far below the wake's time-discretization error (README, "Free wake (measured)").
 //!
 //! **Mirror symmetry.** With [`Symmetry::Auto`] and a gait that drives both wings the same way
 //! (the body moves only in its plane of symmetry x–z), the flow is mirror-symmetric about y = 0:
