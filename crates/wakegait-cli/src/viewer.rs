@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{Value, json};
 use wakegait_io::atomic::write_atomic;
 use wakegait_io::gltf::{GlbMesh, glb};
-use wakegait_io::vtk::{PolyData, read_polydata, read_pvd};
+use wakegait_io::vtk::{PolyData, base64_encode as base64, read_polydata, read_pvd};
 use wakegait_plot::Colormap;
 
 use crate::Failure;
@@ -129,24 +129,6 @@ fn gamma_colors(values: &[f64], range: f64) -> Vec<[u8; 4]> {
             [l(c[0]), l(c[1]), l(c[2]), 255]
         })
         .collect()
-}
-
-fn base64(bytes: &[u8]) -> String {
-    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for c in bytes.chunks(3) {
-        let n = (c[0] as u32) << 16
-            | (c.get(1).copied().unwrap_or(0) as u32) << 8
-            | c.get(2).copied().unwrap_or(0) as u32;
-        for k in 0..4 {
-            if k <= c.len() {
-                s.push(T[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                s.push('=');
-            }
-        }
-    }
-    s
 }
 
 /// Step number of a file named `<prefix>NNNNN.vtp`.

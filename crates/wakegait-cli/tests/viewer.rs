@@ -31,26 +31,9 @@ fn glb_json(b: &[u8]) -> serde_json::Value {
     serde_json::from_slice(&b[20..20 + j]).unwrap()
 }
 
+/// The base64 twin's bytes (the io crate's RFC 4648 decoder, tested there).
 fn decode_base64(s: &str) -> Vec<u8> {
-    let val = |c: u8| -> u32 {
-        match c {
-            b'A'..=b'Z' => (c - b'A') as u32,
-            b'a'..=b'z' => (c - b'a' + 26) as u32,
-            b'0'..=b'9' => (c - b'0' + 52) as u32,
-            b'+' => 62,
-            b'/' => 63,
-            _ => 0,
-        }
-    };
-    let bytes = s.as_bytes();
-    let mut out = Vec::new();
-    for c in bytes.chunks(4) {
-        let n = c.iter().fold(0u32, |a, &x| a << 6 | val(x));
-        let pad = c.iter().filter(|&&x| x == b'=').count();
-        let three = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
-        out.extend_from_slice(&three[..3 - pad]);
-    }
-    out
+    wakegait_io::vtk::base64_decode(s).expect("valid base64")
 }
 
 const CASE: &str = r#"

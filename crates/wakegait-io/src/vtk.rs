@@ -659,6 +659,14 @@ fn escape(s: &str) -> Cow<'_, str> {
 
 const B64: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
+/// Base64 (RFC 4648, standard alphabet, padded) of `bytes`: what the VTK arrays and the
+/// viewer's script twins of its `.glb` files carry.
+pub fn base64_encode(bytes: &[u8]) -> String {
+    let mut s = String::new();
+    base64_encode_into(&mut s, bytes);
+    s
+}
+
 fn base64_encode_into(out: &mut String, bytes: &[u8]) {
     out.reserve(bytes.len().div_ceil(3) * 4);
     for chunk in bytes.chunks(3) {
@@ -675,7 +683,7 @@ fn base64_encode_into(out: &mut String, bytes: &[u8]) {
 
 /// Decode base64, ignoring whitespace. Each padded group ends a segment and decoding
 /// continues, so concatenated separately-encoded blocks (VTK's compressed layout) work too.
-fn base64_decode(text: &str) -> Result<Vec<u8>, String> {
+pub fn base64_decode(text: &str) -> Result<Vec<u8>, String> {
     let mut out = Vec::with_capacity(text.len() / 4 * 3);
     let mut group = [0u32; 4];
     let mut n = 0;
