@@ -347,14 +347,7 @@ pub fn simulate(
                 _ => {}
             }
             wake.shed(step, &ws1.edge_trailing, &scratch.gamma);
-            if let Some(AgeLimit::Drop { max_age_steps }) = case.wake.age_limit {
-                let old = wake
-                    .shed_step
-                    .iter()
-                    .take_while(|&&s| s + max_age_steps < step)
-                    .count();
-                wake.drop_oldest(old);
-            }
+            wake.drop_aged(case.wake.age_limit, step);
         }
         std::mem::swap(&mut ws0, &mut ws1);
         std::mem::swap(&mut in0, &mut in1);

@@ -373,6 +373,19 @@ impl Wake {
         self.shed_step.drain(..count);
     }
 
+    /// Applies an [`AgeLimit::Drop`] at time step `step`: removes the rows shed more than
+    /// `max_age_steps` aero steps ago (frozen rows and `None` are left alone).
+    pub fn drop_aged(&mut self, limit: Option<AgeLimit>, step: usize) {
+        if let Some(AgeLimit::Drop { max_age_steps }) = limit {
+            let old = self
+                .shed_step
+                .iter()
+                .take_while(|&&s| s + max_age_steps < step)
+                .count();
+            self.drop_oldest(old);
+        }
+    }
+
     /// All merged segments of the lattice: wake plus, if given, the bound strip.
     pub fn segments(&self, bound: Option<&BoundLattice>, out: &mut Segments) {
         self.lattice_segments(bound, None, out);
