@@ -186,7 +186,6 @@ fn half_stroke_volumes(
         result,
         case.steps_per_cycle,
         &case.params.wake,
-        case.params.solver.time_step,
         &levels,
         post::GRID_POINTS,
         post::VORTICITY_FLOOR,

@@ -188,17 +188,15 @@ pub fn rings_shed_in(
 /// its age when `wake.core_growth` is set, as the wake's velocity used; contributions below
 /// `floor` [1/s] dropped) of the rings shed in each half-stroke of the last cycle
 /// ([`rings_shed_in`]) on a grid of at most `max_points` points around them (margin 3σ of the
-/// widest core), and the volume enclosed by each marching-cubes iso-surface. `time_step` is
-/// the aero Δt \[s\]; a wake without a core (singular kernel) has no volumes (`None`).
+/// widest core), and the volume enclosed by each marching-cubes iso-surface. A wake without a
+/// core (singular kernel) has no volumes (`None`).
 /// With `as_shed` every segment keeps the initial core σ0 instead (the vorticity at the
 /// concentration it was shed with, where the wake has carried it: the reading of a model
 /// without diffusion, such as the seed's).
-#[allow(clippy::too_many_arguments)]
 pub fn half_stroke_volumes(
     result: &SimulationResult,
     steps_per_cycle: usize,
     wake: &WakeParams,
-    time_step: f64,
     levels: &[f64],
     max_points: usize,
     floor: f64,
@@ -214,7 +212,9 @@ pub fn half_stroke_volumes(
         let mut part = Segments::default();
         for w in rings_shed_in(result, steps_per_cycle, half) {
             match &growth {
-                Some(g) => w.segments_with_core_growth(None, g, sigma, step, time_step, &mut part),
+                Some(g) => {
+                    w.segments_with_core_growth(None, g, sigma, step, result.time_step, &mut part)
+                }
                 None => w.segments(None, &mut part),
             }
             for i in 0..part.len() {

@@ -60,18 +60,9 @@ fn half_strokes_partition_the_last_cycle_and_enclose_symmetric_volumes() {
 
     // 2. As shed: non-zero, antisymmetric ω_x.
     let levels = [100.0, -100.0];
-    let shed = half_stroke_volumes(
-        &r,
-        spc,
-        &case.wake,
-        case.solver.time_step,
-        &levels,
-        200_000,
-        0.1,
-        true,
-    )
-    .unwrap()
-    .unwrap();
+    let shed = half_stroke_volumes(&r, spc, &case.wake, &levels, 200_000, 0.1, true)
+        .unwrap()
+        .unwrap();
     for (name, v) in [("down", &shed.downstroke), ("up", &shed.upstroke)] {
         eprintln!("{name}: V(+100) {:.4e} m³, V(−100) {:.4e} m³", v[0], v[1]);
         assert!(v[0] > 0.0 && v[1] > 0.0, "{name}: {v:?}");
@@ -80,18 +71,9 @@ fn half_strokes_partition_the_last_cycle_and_enclose_symmetric_volumes() {
 
     // 3. Grown cores (the default δ = 500): less vorticity above the levels.
     assert!(case.wake.core_growth.is_some());
-    let grown = half_stroke_volumes(
-        &r,
-        spc,
-        &case.wake,
-        case.solver.time_step,
-        &levels,
-        200_000,
-        0.1,
-        false,
-    )
-    .unwrap()
-    .unwrap();
+    let grown = half_stroke_volumes(&r, spc, &case.wake, &levels, 200_000, 0.1, false)
+        .unwrap()
+        .unwrap();
     for (g, s) in grown
         .downstroke
         .iter()
