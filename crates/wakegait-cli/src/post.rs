@@ -11,8 +11,8 @@
 use std::path::Path;
 
 use wakegait_core::biot_savart::{CoreModel, Points, Segments};
+use wakegait_core::field::isosurface::{TriMesh, marching_cubes};
 use wakegait_core::field::{Grid, GridResolution, velocity_at_with, vorticity_on_grid_above};
-use wakegait_core::isosurface::{TriMesh, marching_cubes};
 use wakegait_core::kinematics::{V3, WingState};
 use wakegait_core::simulation::{SimulationResult, Snapshot};
 use wakegait_core::treecode::induced_velocity_summed;

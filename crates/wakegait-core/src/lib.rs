@@ -17,8 +17,7 @@
 //! | [`dynamics`] | free flight: body dynamics with the wings' inertia, primer (§8) |
 //! | [`trim`] | periodic equilibrium of level flight (§8) |
 //! | [`governor`] | reference governor of the primer, cycle by cycle (§8) |
-//! | [`field`] | velocity and vorticity on points and grids (§7) |
-//! | [`isosurface`] | marching cubes on grid fields (§7) |
+//! | [`field`] | velocity and vorticity on points and grids, ω iso-surfaces by marching cubes (§7) |
 //! | [`metrics`] | shed vortex strength per half-stroke (§12) |
 //! | [`design`] | gait design: wake-matching cost and search (§9) |
 
@@ -34,7 +33,6 @@ pub mod field;
 pub mod geometry;
 pub mod governor;
 pub mod integrator;
-pub mod isosurface;
 pub mod kinematics;
 pub mod linkage;
 pub mod metrics;

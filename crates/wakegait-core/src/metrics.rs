@@ -18,8 +18,8 @@
 
 use crate::ParamError;
 use crate::biot_savart::Segments;
+use crate::field::marching_cubes;
 use crate::field::{DEFAULT_CUTOFF_SIGMAS, Grid, GridResolution, vorticity_on_grid_above};
-use crate::isosurface::marching_cubes;
 use crate::kinematics::V3;
 use crate::simulation::{SimulationResult, StepRecord};
 use crate::wake::{Wake, WakeParams};

@@ -16,7 +16,7 @@ use proptest::prelude::*;
 use std::collections::HashMap;
 use std::f64::consts::PI;
 use wakegait_core::field::Grid;
-use wakegait_core::isosurface::{CORNERS, EDGE_CORNERS, TriMesh, marching_cubes};
+use wakegait_core::field::isosurface::{CORNERS, EDGE_CORNERS, TriMesh, marching_cubes};
 
 fn sample(grid: &Grid, mut f: impl FnMut([f64; 3]) -> f64) -> Vec<f64> {
     let mut v = Vec::with_capacity(grid.len());
