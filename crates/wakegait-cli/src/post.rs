@@ -3,16 +3,20 @@
 //! Physics comes from the core (`field`, `isosurface`, `metrics`); this module only chooses
 //! what to compute for the figures and writes the files.
 //!
-//! Vorticity is the Gaussian-smoothed filament closed form with σ = each segment's own core
-//! radius (the vorticity of the Lamb–Oseen core the velocity uses, grown with the segment's age
-//! when the wake's cores grow; [`Snapshot::lattice`]), on a grid around the wake of the last
-//! cycle and the wing. Section arrows use the same segments and cores.
+//! Vorticity is built by the core's [`vorticity_field`] with the [`FieldParams`] that
+//! [`Snapshot::lattice`] returns with the lattice ([`FieldParams::for_core`]: the Gaussian-smoothed
+//! filament closed form with σ = each segment's own core radius, i.e. the vorticity of the
+//! Lamb–Oseen core the velocity uses, grown with the segment's age when the wake's cores grow;
+//! the core's default cutoff and floor), on a grid around the wake of the last cycle and the
+//! wing. Section arrows use the same segments and cores.
 
 use std::path::Path;
 
-use wakegait_core::biot_savart::{CoreModel, Points, Segments};
+use wakegait_core::biot_savart::{Points, Segments};
 use wakegait_core::field::isosurface::{TriMesh, marching_cubes};
-use wakegait_core::field::{Grid, GridResolution, velocity_at_with, vorticity_on_grid_above};
+use wakegait_core::field::{
+    DEFAULT_CORE_RADIUS, FieldParams, Grid, GridResolution, velocity_at_with, vorticity_field,
+};
 use wakegait_core::kinematics::{V3, WingState};
 use wakegait_core::simulation::{SimulationResult, Snapshot};
 use wakegait_core::treecode::induced_velocity_summed;
@@ -36,10 +40,6 @@ pub const ISO_LEVELS: [(f64, [u8; 3], &str); 4] = [
     (-300.0, [31, 119, 180], "ω_x = −300 1/s"),
     (-100.0, [23, 190, 207], "ω_x = −100 1/s"),
 ];
-
-/// Contributions of a segment below this [1/s] are dropped from the vorticity grids (10⁻³ of
-/// the lowest iso-level; bounds the cost of wide, weak old cores).
-pub const VORTICITY_FLOOR: f64 = 0.1;
 
 /// |ω_x| [1/s] below which the `grid_*.vti` files store 0 (1 % of the lowest default
 /// iso-level, 100 1/s).
@@ -122,9 +122,10 @@ fn arr(v: &V3) -> [f64; 3] {
 }
 
 /// All segments of wing + wake at a snapshot, with the cores the velocity used (grown with
-/// age; [`Snapshot::lattice`]).
-fn lattice(s: &Snapshot, case: &Case) -> Segments {
-    s.lattice(&case.params.wake, case.params.solver.time_step).0
+/// age), and the field parameters of the figures (the core's defaults: Gaussian filaments,
+/// σ = each segment's own core, default cutoff and floor; [`Snapshot::lattice`]).
+fn lattice(s: &Snapshot, case: &Case) -> (Segments, FieldParams) {
+    s.lattice(&case.params.wake, case.params.solver.time_step)
 }
 
 /// Bounding box of the wake rows shed in the last `rows` steps and the wing.
@@ -250,10 +251,6 @@ pub fn post_process(
     if case.output.vtk {
         std::fs::create_dir_all(&vtk).map_err(io(&vtk))?;
     }
-    let sigma = match case.params.wake.core {
-        CoreModel::LambOseen { radius } | CoreModel::Vatistas { radius } => radius,
-        CoreModel::None => 0.01,
-    };
     let c_mean = case.params.wing.mean_chord;
     let mut post = CasePost {
         iso_views: vec![],
@@ -268,11 +265,13 @@ pub fn post_process(
             continue;
         };
         stage(&format!("fields at {}", ph.label));
-        let segs = lattice(s, case);
+        let (segs, field) = lattice(s, case);
+        // Grid margin: 3 σ0 around the recent wake (σ0 the wake's initial core).
+        let sigma = field.vorticity.sigma().unwrap_or(DEFAULT_CORE_RADIUS);
         let (lo, hi) = recent_box(s, case.steps_per_cycle);
         let grid = Grid::around(lo, hi, 3.0 * sigma, GridResolution::MaxPoints(GRID_POINTS))
             .map_err(|e| Failure::Run(format!("grid: {e}")))?;
-        let omega = vorticity_on_grid_above(&segs, &grid, sigma, 4.0, VORTICITY_FLOOR)
+        let omega = vorticity_field(&segs, &grid, &field)
             .map_err(|e| Failure::Run(format!("vorticity: {e}")))?;
         let wx: Vec<f64> = omega.iter().map(|w| w[0]).collect();
         let mut meshes = vec![];
@@ -381,7 +380,7 @@ pub fn post_process(
             ],
             dims: [1, ny, nz],
         };
-        let om = vorticity_on_grid_above(&segs, &plane, sigma, 4.0, VORTICITY_FLOOR)
+        let om = vorticity_field(&segs, &plane, &field)
             .map_err(|e| Failure::Run(format!("section: {e}")))?;
         let values: Vec<f64> = om.iter().map(|w| w[0]).collect();
         let mut pts = Points::default();

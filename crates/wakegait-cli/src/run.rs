@@ -15,6 +15,7 @@ use wakegait_io::results;
 use crate::Failure;
 use crate::figures;
 use crate::post;
+use wakegait_core::field::FieldParams;
 use wakegait_core::metrics::{self, vortex_strengths};
 
 fn stage_bar(name: &str) -> ProgressBar {
@@ -188,7 +189,9 @@ fn half_stroke_volumes(
         &case.params.wake,
         &levels,
         post::GRID_POINTS,
-        post::VORTICITY_FLOOR,
+        FieldParams::for_core(case.params.wake.core)
+            .vorticity
+            .floor(),
         as_shed,
     )
     .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?

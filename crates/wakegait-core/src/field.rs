@@ -69,12 +69,18 @@ pub use grid::{Grid, GridResolution, MAX_GRID_POINTS};
 pub use isosurface::{CORNERS, EDGE_CORNERS, EdgeStats, TriMesh, marching_cubes};
 pub use vorticity::{segment_vorticity, vorticity_at, vorticity_on_grid, vorticity_on_grid_above};
 
-/// Default Gaussian cutoff of [`vorticity_on_grid`] in units of σ: truncation ≤ e^{−16} ≈ 1.1e−7
-/// of the peak core vorticity per segment.
+/// Default Gaussian cutoff of the filament vorticity in units of σ: truncation ≤ e^{−16} ≈
+/// 1.1e−7 of the peak core vorticity per segment.
 pub const DEFAULT_CUTOFF_SIGMAS: f64 = 4.0;
 
 /// Default core radius r_c = σ \[m\]: about 0.07 c̄, 1 cm in the paper case (DESIGN.md §6).
 pub const DEFAULT_CORE_RADIUS: f64 = 0.01;
+
+/// Default floor of the filament vorticity [1/s]: a segment's contribution below it is dropped
+/// ([`vorticity_on_grid_above`]). 10⁻³ of the weakest vortex the figures show (the
+/// ω_x = ±100 1/s iso-surfaces, DESIGN.md §7), and what bounds the cost of wide, weak grown
+/// cores (a core grown to 10 σ0 peaks 100× lower and reaches only where it exceeds the floor).
+pub const DEFAULT_VORTICITY_FLOOR: f64 = 0.1;
 
 /// Points evaluated per parallel task by the velocity functions.
 const VELOCITY_CHUNK: usize = 256;
@@ -86,13 +92,18 @@ const VELOCITY_CHUNK: usize = 256;
 /// How vorticity is computed on a grid (DESIGN.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum VorticityMethod {
-    /// Closed-form Gaussian-smoothed filaments, binned ([`vorticity_on_grid`]). `sigma` = σ \[m\]
-    /// (use σ = r_c to match a Lamb–Oseen core), `cutoff_sigmas` = cutoff distance / σ.
+    /// Closed-form Gaussian-smoothed filaments, binned ([`vorticity_on_grid_above`]). `sigma` =
+    /// σ \[m\] of segments without their own core radius (use σ = r_c to match a Lamb–Oseen
+    /// core), `cutoff_sigmas` = cutoff distance / σ, `floor` [1/s] = contributions dropped below.
     GaussianFilament {
-        /// Gaussian smoothing radius σ \[m\].
+        /// Gaussian smoothing radius σ \[m\] (segments with their own
+        /// [`Segments::core_radius`] use theirs).
         sigma: f64,
         /// Cutoff distance in units of σ (dimensionless).
         cutoff_sigmas: f64,
+        /// Each segment's contribution below this is dropped [1/s] (≥ 0; 0 keeps the whole
+        /// field within the cutoff).
+        floor: f64,
     },
     /// Central-difference curl of the regularized velocity on the grid ([`curl_on_grid`]).
     /// Costs one full Biot–Savart evaluation per grid point.
@@ -100,19 +111,23 @@ pub enum VorticityMethod {
 }
 
 impl Default for VorticityMethod {
-    /// `GaussianFilament { sigma: DEFAULT_CORE_RADIUS, cutoff_sigmas: DEFAULT_CUTOFF_SIGMAS }`.
+    /// `GaussianFilament { sigma: DEFAULT_CORE_RADIUS, cutoff_sigmas: DEFAULT_CUTOFF_SIGMAS,
+    /// floor: DEFAULT_VORTICITY_FLOOR }`.
     fn default() -> Self {
         Self::GaussianFilament {
             sigma: DEFAULT_CORE_RADIUS,
             cutoff_sigmas: DEFAULT_CUTOFF_SIGMAS,
+            floor: DEFAULT_VORTICITY_FLOOR,
         }
     }
 }
 
 impl VorticityMethod {
-    /// Gaussian filaments consistent with a velocity core model: σ = r_c (exact for a
+    /// Gaussian filaments consistent with a velocity core model, unfloored: σ = r_c, the
+    /// default cutoff, floor 0 (the closed form everywhere within the cutoff; exact for a
     /// Lamb–Oseen core far from segment ends, an approximation for Vatistas). `None` for the
-    /// singular kernel, whose vorticity is concentrated on the lines.
+    /// singular kernel, whose vorticity is concentrated on the lines. The figures use
+    /// [`FieldParams::for_core`] (with the default floor) instead.
     pub fn gaussian_for_core(core: CoreModel) -> Option<Self> {
         match core {
             CoreModel::None => None,
@@ -120,19 +135,38 @@ impl VorticityMethod {
                 Some(Self::GaussianFilament {
                     sigma: radius,
                     cutoff_sigmas: DEFAULT_CUTOFF_SIGMAS,
+                    floor: 0.0,
                 })
             }
         }
     }
+
+    /// σ \[m\] of the Gaussian filaments (`None` for the curl).
+    pub fn sigma(&self) -> Option<f64> {
+        match *self {
+            Self::GaussianFilament { sigma, .. } => Some(sigma),
+            Self::CurlOfVelocity => None,
+        }
+    }
+
+    /// The floor [1/s] of the Gaussian filaments (0 for the curl, which drops nothing).
+    pub fn floor(&self) -> f64 {
+        match *self {
+            Self::GaussianFilament { floor, .. } => floor,
+            Self::CurlOfVelocity => 0.0,
+        }
+    }
 }
 
-/// Parameters of the field computations.
+/// Parameters of the field computations: the one place that holds the velocity core, the
+/// vorticity method, its cutoff and its floor (DESIGN.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FieldParams {
     /// Core model of the velocity kernel. Default Lamb–Oseen, r_c = [`DEFAULT_CORE_RADIUS`]
     /// (DESIGN.md §6).
     pub core: CoreModel,
-    /// Vorticity method. Default Gaussian filaments with σ = r_c and a 4σ cutoff.
+    /// Vorticity method. Default Gaussian filaments with σ = r_c, a 4σ cutoff and a 0.1 1/s
+    /// floor ([`VorticityMethod::default`]).
     pub vorticity: VorticityMethod,
 }
 
@@ -148,7 +182,31 @@ impl Default for FieldParams {
 }
 
 impl FieldParams {
-    /// Ok if the core radius, σ and the cutoff are finite and > 0.
+    /// The defaults for a wake's velocity core: `core` for the velocity, Gaussian filaments
+    /// with σ = its radius ([`DEFAULT_CORE_RADIUS`] for the singular kernel) and the default
+    /// cutoff and floor. What [`crate::simulation::Snapshot::lattice`] returns and the figures,
+    /// VTK grids and half-stroke volumes use.
+    pub fn for_core(core: CoreModel) -> Self {
+        let defaults = Self::default();
+        let vorticity = match defaults.vorticity {
+            VorticityMethod::GaussianFilament {
+                sigma,
+                cutoff_sigmas,
+                floor,
+            } => VorticityMethod::GaussianFilament {
+                sigma: match core {
+                    CoreModel::None => sigma,
+                    CoreModel::LambOseen { radius } | CoreModel::Vatistas { radius } => radius,
+                },
+                cutoff_sigmas,
+                floor,
+            },
+            VorticityMethod::CurlOfVelocity => VorticityMethod::CurlOfVelocity,
+        };
+        Self { core, vorticity }
+    }
+
+    /// Ok if the core radius, σ and the cutoff are finite and > 0 and the floor finite and ≥ 0.
     pub fn validate(&self) -> Result<(), ParamError> {
         match self.core {
             CoreModel::None => {}
@@ -159,10 +217,18 @@ impl FieldParams {
         if let VorticityMethod::GaussianFilament {
             sigma,
             cutoff_sigmas,
+            floor,
         } = self.vorticity
         {
             ParamError::check_positive("field.vorticity.sigma", sigma)?;
             ParamError::check_positive("field.vorticity.cutoff_sigmas", cutoff_sigmas)?;
+            if !(floor >= 0.0 && floor.is_finite()) {
+                return Err(ParamError::new(
+                    "field.vorticity.floor",
+                    floor,
+                    ">= 0 and finite".into(),
+                ));
+            }
         }
         Ok(())
     }
@@ -240,7 +306,8 @@ pub fn vorticity_field(
         VorticityMethod::GaussianFilament {
             sigma,
             cutoff_sigmas,
-        } => vorticity_on_grid(segments, grid, sigma, cutoff_sigmas),
+            floor,
+        } => vorticity_on_grid_above(segments, grid, sigma, cutoff_sigmas, floor),
         VorticityMethod::CurlOfVelocity => {
             grid.validate()?;
             Ok(curl_on_grid(

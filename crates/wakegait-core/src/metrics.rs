@@ -15,14 +15,69 @@
 //! of the spanwise peak is reported too (`mean_*`), which also weighs how long the vortex is shed.
 //! Because Γ lags the kinematics, the largest positive and negative Γ of the cycle are reported
 //! as well (sign-resolved vortex strengths).
+//!
+//! **Cycle-mean loads** ([`cycle_loads`]): the mean force F̄ over the last cycle (inertial
+//! frame; lift L̄ = F̄_z, thrust T̄ = F̄_x), the coefficients C_L = L̄/(qS) and C_T = T̄/(qS) with
+//! q = ½ρU² and S the planform area of both wings ([`SimulationResult::reference_area`]), the
+//! mean aerodynamic power P̄ ([`StepRecord::aero_power`]), Garrick's propulsive efficiency
+//! η = T̄U/P̄ and the lift per unit power L̄/P̄ (both undefined for P̄ ≤ 0, a wing extracting
+//! energy from the air). Checked against the steady elliptic wing, C_L = 2π sin α/(1 + 2/AR),
+//! C_T = −C_L²/(πAR), in `tests/validation_metrics.rs`.
 
 use crate::ParamError;
 use crate::biot_savart::Segments;
-use crate::field::marching_cubes;
-use crate::field::{DEFAULT_CUTOFF_SIGMAS, Grid, GridResolution, vorticity_on_grid_above};
+use crate::field::{
+    DEFAULT_CUTOFF_SIGMAS, FieldParams, Grid, GridResolution, VorticityMethod, marching_cubes,
+    vorticity_field,
+};
 use crate::kinematics::V3;
 use crate::simulation::{SimulationResult, StepRecord};
 use crate::wake::{Wake, WakeParams};
+
+/// Cycle-mean loads of a run and their coefficients (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleLoads {
+    /// Mean force F̄ over the last cycle, inertial frame \[N\]: lift = z, thrust = x, side = y.
+    pub force: V3,
+    /// Mean aerodynamic power P̄ over the last cycle \[W\] ([`StepRecord::aero_power`]).
+    pub power: f64,
+    /// Reference area S: planform area of both wings \[m²\].
+    pub reference_area: f64,
+    /// Dynamic pressure q = ½ρU² \[Pa\].
+    pub dynamic_pressure: f64,
+    /// C_L = F̄_z/(qS) \[-\].
+    pub lift_coefficient: f64,
+    /// C_T = F̄_x/(qS) \[-\].
+    pub thrust_coefficient: f64,
+    /// η = T̄U/P̄ \[-\]; `None` when P̄ ≤ 0.
+    pub propulsive_efficiency: Option<f64>,
+    /// L̄/P̄ \[N/W\]; `None` when P̄ ≤ 0.
+    pub lift_per_power: Option<f64>,
+}
+
+/// [`CycleLoads`] of the last `steps_per_cycle` steps of `result` in air of density `density`
+/// \[kg/m³\] at flight speed `speed` \[m/s\].
+pub fn cycle_loads(
+    result: &SimulationResult,
+    steps_per_cycle: usize,
+    density: f64,
+    speed: f64,
+) -> CycleLoads {
+    let force = result.mean_force_last_cycle(steps_per_cycle);
+    let reference_area = result.reference_area();
+    let q = 0.5 * density * speed.powi(2);
+    let power = result.mean_power_last_cycle(steps_per_cycle);
+    CycleLoads {
+        force,
+        power,
+        reference_area,
+        dynamic_pressure: q,
+        lift_coefficient: force.z / (q * reference_area),
+        thrust_coefficient: force.x / (q * reference_area),
+        propulsive_efficiency: (power > 0.0).then(|| force.x * speed / power),
+        lift_per_power: (power > 0.0).then(|| force.z / power),
+    }
+}
 
 /// Which half of the gait cycle a step belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -184,7 +239,7 @@ pub fn rings_shed_in(
 }
 
 /// [`HalfStrokeVolumes`] of a run's final wake: the Gaussian-filament vorticity
-/// ([`crate::field::vorticity_on_grid_above`], each segment's σ its own core radius, grown to
+/// ([`vorticity_field`] with Gaussian filaments, each segment's σ its own core radius, grown to
 /// its age when `wake.core_growth` is set, as the wake's velocity used; contributions below
 /// `floor` [1/s] dropped) of the rings shed in each half-stroke of the last cycle
 /// ([`rings_shed_in`]) on a grid of at most `max_points` points around them (margin 3σ of the
@@ -233,7 +288,15 @@ pub fn half_stroke_volumes(
             3.0 * widest,
             GridResolution::MaxPoints(max_points),
         )?;
-        let omega = vorticity_on_grid_above(&segments, &grid, sigma, DEFAULT_CUTOFF_SIGMAS, floor)?;
+        let field = FieldParams {
+            core: wake.core,
+            vorticity: VorticityMethod::GaussianFilament {
+                sigma,
+                cutoff_sigmas: DEFAULT_CUTOFF_SIGMAS,
+                floor,
+            },
+        };
+        let omega = vorticity_field(&segments, &grid, &field)?;
         let wx: Vec<f64> = omega.iter().map(|w| w[0]).collect();
         let neg: Vec<f64> = wx.iter().map(|v| -v).collect();
         levels

@@ -27,7 +27,7 @@
 
 use crate::aero::AeroInput;
 use crate::biot_savart::Segments;
-use crate::field::{FieldParams, VorticityMethod};
+use crate::field::FieldParams;
 use crate::kinematics::{Detail, Kinematics, V3, WingState};
 use crate::simulation::{SimError, StepRecord, check_wake_velocity};
 use crate::wake::{BoundLattice, Wake, WakeIntegrator, WakeParams};
@@ -145,11 +145,11 @@ pub(crate) fn uses_stages(method: WakeIntegrator) -> bool {
 impl crate::simulation::Snapshot {
     /// The lattice of this snapshot (wing + wake) with the cores the wake's velocity used:
     /// each segment's core radius grown to its age at the snapshot (σ² = σ0² + 4δν·age) when
-    /// `params.core_growth` is set, and the [`FieldParams`] of the fields (velocity kernel
-    /// `params.core`; Gaussian-filament vorticity, whose σ is then each segment's own radius,
-    /// [`crate::field::vorticity_on_grid`]). `time_step` is the aero Δt \[s\] of the run.
-    /// The singular kernel (no core) gets σ = [`crate::field::DEFAULT_CORE_RADIUS`] for the
-    /// vorticity.
+    /// `params.core_growth` is set, and the [`FieldParams`] of the fields
+    /// ([`FieldParams::for_core`]: velocity kernel `params.core`; Gaussian-filament vorticity,
+    /// whose σ is then each segment's own radius, with the default cutoff and floor).
+    /// `time_step` is the aero Δt \[s\] of the run. The singular kernel (no core) gets
+    /// σ = [`crate::field::DEFAULT_CORE_RADIUS`] for the vorticity.
     pub fn lattice(&self, params: &WakeParams, time_step: f64) -> (Segments, FieldParams) {
         let mut segments = Segments::default();
         let bound = BoundLattice {
@@ -164,10 +164,6 @@ impl crate::simulation::Snapshot {
             time_step,
             &mut segments,
         );
-        let field = FieldParams {
-            core: params.core,
-            vorticity: VorticityMethod::gaussian_for_core(params.core).unwrap_or_default(),
-        };
-        (segments, field)
+        (segments, FieldParams::for_core(params.core))
     }
 }

@@ -12,12 +12,17 @@
 //!    on the default run).
 //! 3. With the default core growth (δ = 500) the vorticity has diffused: every volume is
 //!    smaller than the as-shed one (the reason README gives for reading the as-shed numbers).
+//! 4. [`cycle_loads`] of a steady rigid elliptic wing (AR 8, α = 3°, no wake, settled for 600
+//!    semichords as in `validation_aero.rs`): C_L = 2π sin α/(1 + 2/AR) within 1e-4 relative
+//!    and C_T = −C_Di = −C_L²/(π AR) within 2e-3 relative (the tolerances of the lifting-line
+//!    test there: linear model, force tilt O(δ²)); a steady wing needs no flapping power, so
+//!    η and L̄/P̄ are undefined (`None`) unless round-off makes P̄ positive.
 
 mod common;
 
 use wakegait_core::geometry::Planform;
 use wakegait_core::kinematics::{Morphing, presets};
-use wakegait_core::metrics::{HalfStroke, half_stroke_volumes, rings_shed_in};
+use wakegait_core::metrics::{HalfStroke, cycle_loads, half_stroke_volumes, rings_shed_in};
 use wakegait_core::simulation::simulate;
 use wakegait_core::wake::WakeMode;
 
@@ -81,5 +86,49 @@ fn half_strokes_partition_the_last_cycle_and_enclose_symmetric_volumes() {
         .zip(shed.downstroke.iter().chain(&shed.upstroke))
     {
         assert!(g < s, "grown {g} vs as shed {s}");
+    }
+}
+
+#[test]
+fn cycle_coefficients_of_a_steady_elliptic_wing_match_lifting_line() {
+    use std::f64::consts::PI;
+    let (alpha, ar, mean_chord) = (3f64.to_radians(), 8.0, 0.1);
+    let span = ar * mean_chord;
+    let mut case = common::rigid_case(Planform::Elliptic, span, mean_chord, alpha);
+    case.solver.elements = 40;
+    let c0 = 4.0 * mean_chord / PI;
+    case.solver.time_step = 0.05 * mean_chord;
+    case.solver.steps = (600.0 * 0.5 * c0 / case.solver.time_step) as usize;
+    let r = simulate(&case, &mut |_| {}).unwrap();
+    // The last 20 steps are settled to 1e-12: their mean is the steady state.
+    let loads = cycle_loads(&r, 20, case.aero.density, case.body.speed);
+    let ar_exact = span * span / loads.reference_area;
+    let cl = 2.0 * PI * alpha.sin() / (1.0 + 2.0 / ar_exact);
+    assert_close!(loads.lift_coefficient, cl, 1e-4, 0.0);
+    assert_close!(
+        loads.thrust_coefficient,
+        -cl * cl / (PI * ar_exact),
+        2e-3,
+        0.0
+    );
+    assert_close!(
+        loads.dynamic_pressure,
+        0.5 * case.aero.density * case.body.speed.powi(2),
+        1e-15,
+        0.0
+    );
+    assert_close!(
+        loads.force.z,
+        cl * loads.dynamic_pressure * loads.reference_area,
+        1e-4,
+        0.0
+    );
+    assert!(
+        loads.power.abs() < 1e-12 * loads.force.norm(),
+        "P = {}",
+        loads.power
+    );
+    if loads.power <= 0.0 {
+        assert!(loads.propulsive_efficiency.is_none() && loads.lift_per_power.is_none());
     }
 }

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 use wakegait_core::geometry::Planform;
+use wakegait_core::metrics::cycle_loads;
 use wakegait_core::simulation::SimulationResult;
 use wakegait_core::wake::WakeStructure;
 
@@ -88,14 +89,15 @@ pub fn wake_points_csv(w: &WakeStructure) -> String {
 
 /// The summary entry of one case: the contract keys plus the run's facts.
 pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Value {
-    let mean = r.mean_force_last_cycle(case.steps_per_cycle);
-    let area = r.reference_area();
-    let q = 0.5 * case.params.aero.density * case.params.body.speed.powi(2);
-    // DESIGN.md §12: cycle-mean power the wing gives the air, η = T̄U/P̄, L̄/P̄ (null when
-    // P̄ ≤ 0, e.g. a wing extracting energy from the air).
-    let power = r.mean_power_last_cycle(case.steps_per_cycle);
-    let efficiency = (power > 0.0).then(|| mean.x * case.params.body.speed / power);
-    let lift_per_power = (power > 0.0).then(|| mean.z / power);
+    // DESIGN.md §12: cycle-mean loads, coefficients and power, computed by the core
+    // (η and L̄/P̄ are null when P̄ ≤ 0, e.g. a wing extracting energy from the air).
+    let loads = cycle_loads(
+        r,
+        case.steps_per_cycle,
+        case.params.aero.density,
+        case.params.body.speed,
+    );
+    let mean = loads.force;
     let (planform, c_p, sweep_deg) = match case.params.wing.planform {
         Planform::Armwing {
             proximal_chord,
@@ -106,15 +108,15 @@ pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Valu
     };
     json!({
         "name": case.name,
-        "reference_area_m2": area,
+        "reference_area_m2": loads.reference_area,
         "mean_lift_N": mean.z,
         "mean_thrust_N": mean.x,
         "mean_side_force_N": mean.y,
-        "mean_lift_coefficient": mean.z / (q * area),
-        "mean_aero_power_W": power,
-        "propulsive_efficiency": efficiency,
-        "lift_per_power_N_per_W": lift_per_power,
-        "mean_thrust_coefficient": mean.x / (q * area),
+        "mean_lift_coefficient": loads.lift_coefficient,
+        "mean_aero_power_W": loads.power,
+        "propulsive_efficiency": loads.propulsive_efficiency,
+        "lift_per_power_N_per_W": loads.lift_per_power,
+        "mean_thrust_coefficient": loads.thrust_coefficient,
         "elements": r.elements.n,
         "steps": r.records.len() - 1,
         "steps_per_cycle": case.steps_per_cycle,
