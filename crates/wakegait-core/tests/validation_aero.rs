@@ -155,12 +155,7 @@ fn steady_elliptic_wing_matches_lifting_line() {
     for ar in [4.0, 6.0, 8.0, 12.0] {
         let mean_chord = 0.1;
         let span = ar * mean_chord;
-        let mut case = common::rigid_case(Planform::Elliptic, span, mean_chord, alpha);
-        case.solver.elements = 40;
-        // Δt = 0.05 c̄/U; 600 semichords of settling (e^{−0.0455·600} ≈ 1e-12).
-        let c0 = 4.0 * mean_chord / PI;
-        case.solver.time_step = 0.05 * mean_chord;
-        case.solver.steps = (600.0 * 0.5 * c0 / case.solver.time_step) as usize;
+        let case = common::settled_elliptic_case(span, mean_chord, alpha);
         let r = simulate(&case, &mut |_| {}).unwrap();
         let q_s = 0.5 * 1.225 * 1.0 * r.reference_area();
         let f = r.records.last().unwrap().force;

@@ -94,11 +94,7 @@ fn cycle_coefficients_of_a_steady_elliptic_wing_match_lifting_line() {
     use std::f64::consts::PI;
     let (alpha, ar, mean_chord) = (3f64.to_radians(), 8.0, 0.1);
     let span = ar * mean_chord;
-    let mut case = common::rigid_case(Planform::Elliptic, span, mean_chord, alpha);
-    case.solver.elements = 40;
-    let c0 = 4.0 * mean_chord / PI;
-    case.solver.time_step = 0.05 * mean_chord;
-    case.solver.steps = (600.0 * 0.5 * c0 / case.solver.time_step) as usize;
+    let case = common::settled_elliptic_case(span, mean_chord, alpha);
     let r = simulate(&case, &mut |_| {}).unwrap();
     // The last 20 steps are settled to 1e-12: their mean is the steady state.
     let loads = cycle_loads(&r, 20, case.aero.density, case.body.speed);

@@ -47,29 +47,28 @@ pub(super) fn axis_derivative(
 /// zero on an axis with one. Units: \[v\]/m.
 pub fn curl_on_grid(velocity: &[[f64; 3]], grid: &Grid) -> Vec<[f64; 3]> {
     assert_eq!(velocity.len(), grid.len(), "one velocity per grid point");
-    let mut out = vec![[0.0; 3]; grid.len()];
-    if out.is_empty() {
-        return out;
-    }
-    let plane_len = grid.dims[0] * grid.dims[1];
-    out.par_chunks_mut(plane_len)
-        .enumerate()
-        .for_each(|(k, plane)| {
-            for (p, w) in plane.iter_mut().enumerate() {
-                let ijk = [p % grid.dims[0], p / grid.dims[0], k];
-                let d = |axis: usize, comp: usize| {
-                    axis_derivative(grid, ijk, axis, |m| velocity[m][comp])
-                };
-                *w = [d(1, 2) - d(2, 1), d(2, 0) - d(0, 2), d(0, 1) - d(1, 0)];
-            }
-        });
-    out
+    per_grid_point(grid, |ijk| {
+        let d = |axis: usize, comp: usize| axis_derivative(grid, ijk, axis, |m| velocity[m][comp]);
+        [d(1, 2) - d(2, 1), d(2, 0) - d(0, 2), d(0, 1) - d(1, 0)]
+    })
 }
 
 /// ∇·v of a vector field on the grid (index order), same stencils as [`curl_on_grid`].
 pub fn divergence_on_grid(field: &[[f64; 3]], grid: &Grid) -> Vec<f64> {
     assert_eq!(field.len(), grid.len(), "one vector per grid point");
-    let mut out = vec![0.0; grid.len()];
+    per_grid_point(grid, |ijk| {
+        (0..3)
+            .map(|a| axis_derivative(grid, ijk, a, |m| field[m][a]))
+            .sum()
+    })
+}
+
+/// `value(ijk)` at every grid point, in index order, one parallel task per z-plane.
+fn per_grid_point<T: Copy + Default + Send>(
+    grid: &Grid,
+    value: impl Fn([usize; 3]) -> T + Sync,
+) -> Vec<T> {
+    let mut out = vec![T::default(); grid.len()];
     if out.is_empty() {
         return out;
     }
@@ -77,11 +76,8 @@ pub fn divergence_on_grid(field: &[[f64; 3]], grid: &Grid) -> Vec<f64> {
     out.par_chunks_mut(plane_len)
         .enumerate()
         .for_each(|(k, plane)| {
-            for (p, dv) in plane.iter_mut().enumerate() {
-                let ijk = [p % grid.dims[0], p / grid.dims[0], k];
-                *dv = (0..3)
-                    .map(|a| axis_derivative(grid, ijk, a, |m| field[m][a]))
-                    .sum();
+            for (p, v) in plane.iter_mut().enumerate() {
+                *v = value([p % grid.dims[0], p / grid.dims[0], k]);
             }
         });
     out

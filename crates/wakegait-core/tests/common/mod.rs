@@ -61,6 +61,17 @@ pub fn rigid_case(planform: Planform, span: f64, mean_chord: f64, alpha: f64) ->
     }
 }
 
+/// A rigid elliptic wing at body pitch `alpha` [rad], 40 elements, Δt = 0.05 c̄/U, run for
+/// 600 semichords of settling (e^{−0.0455·600} ≈ 1e-12 of the Wagner transient left).
+pub fn settled_elliptic_case(span: f64, mean_chord: f64, alpha: f64) -> CaseParams {
+    let mut case = rigid_case(Planform::Elliptic, span, mean_chord, alpha);
+    case.solver.elements = 40;
+    let c0 = 4.0 * mean_chord / std::f64::consts::PI;
+    case.solver.time_step = 0.05 * mean_chord;
+    case.solver.steps = (600.0 * 0.5 * c0 / case.solver.time_step) as usize;
+    case
+}
+
 /// The paper's flight condition (DESIGN.md §1) with a given morphing, no wake.
 pub fn paper_case(
     morphing: Morphing,
