@@ -18,6 +18,7 @@ use wakegait_core::field::{
     DEFAULT_CORE_RADIUS, FieldParams, Grid, GridResolution, velocity_at_with, vorticity_field,
 };
 use wakegait_core::kinematics::{V3, WingState};
+use wakegait_core::metrics::HalfStroke;
 use wakegait_core::simulation::{SimulationResult, Snapshot};
 use wakegait_core::treecode::induced_velocity_summed;
 use wakegait_core::wake::Wake;
@@ -64,13 +65,14 @@ pub fn figure_phases(case: &Case) -> Vec<FigurePhase> {
     let spc = case.steps_per_cycle.min(steps);
     let first = steps - spc + 1;
     let kin = p.kinematics().ok();
-    let rate = |s: usize| -> f64 {
+    let tip_velocity = |s: usize| -> V3 {
         let t = s as f64 * p.solver.time_step;
         kin.as_ref()
             .and_then(|k| k.left_tip(t).ok())
-            .map(|(_, v)| v.z)
-            .unwrap_or(0.0)
+            .map(|(_, v)| v)
+            .unwrap_or_else(V3::zeros)
     };
+    let rate = |s: usize| tip_velocity(s).z;
     let steps_in: Vec<usize> = (first..=steps).collect();
     let by = |f: &dyn Fn(usize) -> f64| {
         steps_in
@@ -81,14 +83,15 @@ pub fn figure_phases(case: &Case) -> Vec<FigurePhase> {
     };
     let mid_down = by(&|s| -rate(s));
     let mid_up = by(&|s| rate(s));
-    // Bottom of the stroke: first step after mid-downstroke where the humerus starts rising.
+    // Bottom of the stroke: first step after mid-downstroke in the upstroke (the core's
+    // half-stroke rule, by the tip).
     let bottom = steps_in
         .iter()
         .copied()
         .cycle()
         .skip_while(|&s| s != mid_down)
         .take(spc)
-        .find(|&s| rate(s) >= 0.0)
+        .find(|&s| HalfStroke::of_tip_velocity(&tip_velocity(s)) == HalfStroke::Up)
         .unwrap_or(steps);
     let mut phases = vec![
         FigurePhase {
