@@ -12,7 +12,10 @@
 //!
 //! Each argument is one variant: extra `[wake]` lines (separated by `;`) applied to both runs;
 //! `--cycles N`, `--elements N` and `--steps-per-cycle N` change the case. Δt_w/2 is a wake
-//! step of k/2 aero steps if k is even, else the aero step is halved too.
+//! step of k/2 aero steps if k is even, else the aero step is halved too. With
+//! `--reference LINES` the second run is not at Δt_w/2 but the same case with LINES applied
+//! after the variant's (e.g. `--reference 'far_wake = "every-stage"'` measures what the
+//! extrapolated far wake changes at one time step).
 
 use std::time::Instant;
 use wakegait_core::simulation::simulate;
@@ -69,6 +72,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut cycles = 2usize;
     let mut elements = None;
     let mut spc = None;
+    let mut reference: Option<String> = None;
     let mut variants = vec![];
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -79,6 +83,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--cycles" => cycles = value()?,
             "--elements" => elements = Some(value()?),
             "--steps-per-cycle" => spc = Some(value()?),
+            "--reference" => reference = Some(args.next().ok_or("--reference needs lines")?),
             _ => variants.push(a),
         }
     }
@@ -96,7 +101,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for v in &variants {
         let coarse = case(v, cycles, elements, spc)?;
         let k = coarse.params.wake.shed_interval;
-        let fine = if k.is_multiple_of(2) {
+        let fine = if let Some(r) = &reference {
+            case(&format!("{v};{r}"), cycles, elements, spc)?
+        } else if k.is_multiple_of(2) {
             let mut c = coarse.clone();
             c.params.wake.shed_interval = k / 2;
             c

@@ -186,10 +186,15 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         "40 elements, 100 steps/cycle, 3 cycles",
         format!("{:.1} ms", t * 1e3),
     );
-    // One design evaluation on the free wake with the defaults every case file gets (RK4,
-    // δ = 500, T/50, f32, mirror, rows older than a cycle frozen), and with AB2.
+    // One design evaluation on the free wake with the defaults every case file gets (RK4 with
+    // the extrapolated far wake, δ = 500, T/50, f32, mirror, rows older than a cycle frozen),
+    // with every stage summed in full, and with AB2.
     for (label, extra) in [
-        ("defaults (RK4)", ""),
+        ("defaults (RK4, extrapolated far wake)", ""),
+        (
+            "defaults but every RK4 stage summed in full",
+            "far_wake = \"every-stage\"\n",
+        ),
         ("defaults but AB2", "integrator = \"adams-bashforth2\"\n"),
     ] {
         let t = time_case(&paper_case_with(40, 100, 3, "free", extra), 1)?;

@@ -30,7 +30,7 @@ use crate::geometry::{BladeElements, Wing, WingParams};
 use crate::integrator::{RosenbrockW, STAGE_TIMES};
 use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, V3, WingState};
 use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
-use crate::wake_step::{WakeStepper, uses_stages};
+use crate::wake_step::{FarWakeState, WakeStepper, uses_stages};
 
 /// Default blade elements over the whole span (the paper case, DESIGN.md §11).
 pub const DEFAULT_ELEMENTS: usize = 40;
@@ -263,6 +263,7 @@ pub fn simulate(
     let mut in_stage = [AeroInput::default(), AeroInput::default()];
     let k = case.wake.shed_interval.max(1);
     let mut wake_velocity: Option<(Option<Vec<V3>>, usize)> = None;
+    let mut far_wake = FarWakeState::default();
     let stepper = WakeStepper {
         kin: &kin,
         params: &case.wake,
@@ -288,7 +289,11 @@ pub fn simulate(
             // A snapshot taken at the end of the previous step holds the same lattice's
             // velocities at every point: reuse them.
             let reused = match snapshots.last() {
-                Some(s) if s.step == step - 1 && first_free_row == 0 => {
+                Some(s)
+                    if s.step == step - 1
+                        && first_free_row == 0
+                        && !stepper.splits(&wake, step - 1, k) =>
+                {
                     Some(s.wake_velocity.clone())
                 }
                 _ => None,
@@ -341,6 +346,7 @@ pub fn simulate(
                         first_free_row,
                         u,
                         &mut segments,
+                        &mut far_wake,
                     )?;
                 }
                 Some((Some(u), first_free_row)) => wake.advance(&u, k as f64 * dt, first_free_row),

@@ -185,6 +185,35 @@ pub enum WakeIntegrator {
     RungeKutta4,
 }
 
+/// How a Runge–Kutta wake step evaluates the velocity induced by the old wake (see
+/// [`crate::wake_step`], "Far wake").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FarWake {
+    /// Every segment at every stage (plain Runge–Kutta).
+    EveryStage,
+    /// Rows old enough that their grown cores turn slower than `max_omega_dt / Δt_w`
+    /// (Ω = Γ_max/(2πσ²) ≤ max_omega_dt/Δt_w) are summed once per wake step and their
+    /// velocity is extrapolated linearly in time to the stage times; the young rows and the
+    /// wing are summed at every stage. Second order in the old rows' part, the Runge–Kutta
+    /// order in the rest. Needs core growth (without it no row ever qualifies).
+    Extrapolated {
+        /// Bound on Ω·Δt_w of the old rows (dimensionless, 0 < value ≤ 0.5).
+        max_omega_dt: f64,
+    },
+}
+
+/// Default bound on Ω·Δt_w of the rows whose velocity [`FarWake::Extrapolated`] extrapolates
+/// (README, "Free wake": its effect on W is measured there).
+pub const DEFAULT_FAR_WAKE_OMEGA_DT: f64 = 0.1;
+
+impl Default for FarWake {
+    fn default() -> Self {
+        FarWake::Extrapolated {
+            max_omega_dt: DEFAULT_FAR_WAKE_OMEGA_DT,
+        }
+    }
+}
+
 /// An explicit Runge–Kutta tableau: nodes c, the strictly lower rows of a (row i has i
 /// entries), weights b.
 pub type Tableau = (&'static [f64], &'static [&'static [f64]], &'static [f64]);
@@ -255,6 +284,8 @@ pub struct WakeParams {
     pub integrator: WakeIntegrator,
     /// Circulation of the wake rings (default [`RingCirculation::MidInterval`]).
     pub ring_circulation: RingCirculation,
+    /// How Runge–Kutta steps sum the old wake (default [`FarWake::Extrapolated`]).
+    pub far_wake: FarWake,
 }
 
 impl Default for WakeParams {
@@ -270,6 +301,7 @@ impl Default for WakeParams {
             core_growth: Some(CoreGrowth::default()),
             integrator: WakeIntegrator::default(),
             ring_circulation: RingCirculation::default(),
+            far_wake: FarWake::default(),
         }
     }
 }
@@ -419,7 +451,31 @@ impl Wake {
         time_step: f64,
         out: &mut Segments,
     ) {
-        self.lattice_segments_aged(bound, Some((growth, r0, time, time_step)), out);
+        self.lattice_segments_aged(
+            bound,
+            Some((growth, r0, time, time_step)),
+            0..usize::MAX,
+            out,
+        );
+    }
+
+    /// As [`Wake::segments_at_time`], but only the segments of the row groups `groups`: group k
+    /// holds the spanwise edge on row k and the streamwise edges from row k − 1 to row k (group
+    /// `rows()` is the bound vortex and the edges from the newest row to it). The groups are
+    /// pushed in this order by every lattice builder, so the groups 0..R and R.. of one lattice
+    /// together are exactly its segments, with the same strengths and cores.
+    #[allow(clippy::too_many_arguments)]
+    pub fn segments_at_time_in(
+        &self,
+        bound: Option<&BoundLattice>,
+        growth: &CoreGrowth,
+        r0: f64,
+        time: f64,
+        time_step: f64,
+        groups: std::ops::Range<usize>,
+        out: &mut Segments,
+    ) {
+        self.lattice_segments_aged(bound, Some((growth, r0, time, time_step)), groups, out);
     }
 
     fn lattice_segments(
@@ -429,14 +485,16 @@ impl Wake {
         out: &mut Segments,
     ) {
         let aged = growth.map(|(g, r0, step, dt)| (g, r0, step as f64 * dt, dt));
-        self.lattice_segments_aged(bound, aged, out);
+        self.lattice_segments_aged(bound, aged, 0..usize::MAX, out);
     }
 
-    /// The merged segments; with `growth = (law, r0, time, Δt)` each gets its core radius.
+    /// The merged segments of the row groups `groups` (see [`Wake::segments_at_time_in`]); with
+    /// `growth = (law, r0, time, Δt)` each gets its core radius.
     fn lattice_segments_aged(
         &self,
         bound: Option<&BoundLattice>,
         growth: Option<(&CoreGrowth, f64, f64, f64)>,
+        groups: std::ops::Range<usize>,
         out: &mut Segments,
     ) {
         out.clear();
@@ -478,7 +536,7 @@ impl Wake {
                 }
             }
         };
-        for k in 0..total_rows {
+        for k in groups.start..groups.end.min(total_rows) {
             let pts = row_points(k);
             for i in 0..n {
                 push(

@@ -24,13 +24,31 @@
 //!
 //! The newest row (shed at t0 at the trailing edge) moves like every other free row; the row
 //! shed at t1 is appended after the step (see [`crate::simulation`]).
+//!
+//! **Far wake** ([`FarWake::Extrapolated`], default). The stiffness that rules out AB2 sits in
+//! the young cores: with core growth a row of age τ has σ² = σ0² + 4δν·τ, so the rotation it
+//! can induce, Ω ≤ Γ_max/(2πσ²) (Γ_max the largest shed circulation so far), falls below
+//! ε/Δt_w once τ ≥ τ_s = (Γ_max Δt_w/(2πε) − σ0²)/(4δν) (ε = `max_omega_dt`, default 0.1).
+//! The velocity u = u_Y + u_S is split by source: u_Y of the wing and the rows younger than
+//! τ_s at t0 (row groups R.., see [`Wake::segments_at_time_in`]) is summed at every stage;
+//! u_S of the old rows (groups 0..R) once per wake step, at t0, and taken at the stage time
+//! t0 + cΔt_w as u_S(t0) + c·(u_S(t0) − u_S(t0 − Δt_w)), where u_S(t0 − Δt_w) is the velocity
+//! of the same old rows at each point's previous start position (kept by [`FarWakeState`]; the
+//! row that turns old during a step is summed separately at its start so the difference is
+//! always over one set of sources). That is an AB2-like linear extrapolation along each point's
+//! path: local error O(Δt_w³), global O(Δt_w²) with a constant ∝ Ω_S² of the slow part, and
+//! its growth per step for a rotation, |1 + O((εΔt_w Ω_S/ε)⁴)|, is ≈ 1 + ε⁴/4 ≤ 1 + 3e-5 at
+//! ε = 0.1. A point without a previous sample (a new row, or a step after the set of old rows
+//! changed otherwise, e.g. rows dropped or Γ_max grown) takes u_S(t0) constant over that step.
+//! Cost: one full sum plus R − 1 cheap stage sums per step instead of four full ones. With
+//! [`FarWake::EveryStage`], or without core growth, every stage sums everything.
 
 use crate::aero::AeroInput;
 use crate::biot_savart::Segments;
 use crate::field::{FieldParams, VorticityMethod};
 use crate::kinematics::{Detail, Kinematics, V3, WingState};
 use crate::simulation::{SimError, StepRecord, check_wake_velocity};
-use crate::wake::{BoundLattice, Wake, WakeIntegrator, WakeParams};
+use crate::wake::{BoundLattice, CoreGrowth, FarWake, Wake, WakeIntegrator, WakeParams};
 
 /// Fixed data of the wake steps of one run.
 pub(crate) struct WakeStepper<'a> {
@@ -48,6 +66,7 @@ impl WakeStepper<'_> {
     /// Advances the free rows `first_free_row..` of `wake` from step `step1 − k` to `step1`
     /// (records hold Γ up to `step1`). `k1`: the stage-1 velocity if already known; `input`:
     /// the aero input at `step1` (its airspeeds bound the velocity check).
+    /// `far` carries the old rows' velocities between steps ([`FarWake::Extrapolated`]).
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &self,
@@ -59,7 +78,22 @@ impl WakeStepper<'_> {
         first_free_row: usize,
         k1: Option<Vec<V3>>,
         segments: &mut Segments,
+        far: &mut FarWakeState,
     ) -> Result<(), SimError> {
+        if let Some(split) = self.far_split(wake, step1 - k, k) {
+            return self.step_split(
+                wake,
+                input,
+                records,
+                (step1, k),
+                first_free_row,
+                k1,
+                segments,
+                far,
+                split,
+            );
+        }
+        far.clear();
         let dt = self.time_step;
         let step0 = step1 - k;
         let mut ws = WingState::default();
@@ -87,6 +121,230 @@ impl WakeStepper<'_> {
             check_wake_velocity(&u, input, self.speed, w.columns, step1, t)?;
             Ok::<_, SimError>(u)
         })
+    }
+}
+
+impl WakeStepper<'_> {
+    /// True if the wake step starting at `step0` (k aero steps long) extrapolates old rows:
+    /// its stage-1 velocity is then summed in two parts, so a snapshot's (one sum) is not
+    /// reused, which keeps a run bitwise independent of its snapshots.
+    pub fn splits(&self, wake: &Wake, step0: usize, k: usize) -> bool {
+        self.far_split(wake, step0, k).is_some()
+    }
+
+    /// If the old rows' velocity is to be extrapolated: the core growth law, σ0 and the
+    /// number of rows that are old at the step's start and at its end, R and R_next.
+    fn far_split(&self, wake: &Wake, step0: usize, k: usize) -> Option<FarSplit> {
+        let FarWake::Extrapolated { max_omega_dt } = self.params.far_wake else {
+            return None;
+        };
+        if !uses_stages(self.params.integrator) {
+            return None;
+        }
+        let growth = self.params.core_growth.as_ref()?;
+        let r0 = self.params.core.radius()?;
+        let rate = 4.0 * growth.eddy_viscosity_factor * growth.kinematic_viscosity;
+        if !(rate > 0.0 && max_omega_dt > 0.0) || wake.rows() == 0 {
+            return None;
+        }
+        let dt = self.time_step;
+        let dt_w = k as f64 * dt;
+        let gamma_max = wake.row_gamma.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
+        // Ω = Γ_max/(2πσ²) ≤ ε/Δt_w  ⇔  σ² ≥ Γ_max Δt_w/(2πε).
+        let sigma2 = gamma_max * dt_w / (2.0 * std::f64::consts::PI * max_omega_dt);
+        let min_age = ((sigma2 - r0 * r0) / rate).max(0.0);
+        let t0 = step0 as f64 * dt;
+        let old = |t: f64| {
+            wake.shed_step
+                .partition_point(|&s| t - s as f64 * dt >= min_age)
+        };
+        let (r_old, r_next) = (old(t0), old(t0 + dt_w));
+        (r_next > 0).then_some(FarSplit {
+            growth: *growth,
+            r0,
+            r_old,
+            r_next,
+        })
+    }
+
+    /// The wing's quarter chord and Γ at the stage time t0 + cΔt_w (see the module docs).
+    fn wing_at(
+        &self,
+        records: &[StepRecord],
+        (step0, k): (usize, usize),
+        c: f64,
+        ws: &mut WingState,
+        gamma: &mut Vec<f64>,
+    ) -> Result<f64, SimError> {
+        let dt = self.time_step;
+        let tau = step0 as f64 + c * k as f64;
+        // At an aero step, the time exactly as `simulate` computes it ((m − 1)Δt + Δt), so a
+        // velocity reused from a snapshot is bitwise the one computed here.
+        let t_kin = if c == 0.0 && step0 > 0 {
+            (step0 - 1) as f64 * dt + dt
+        } else {
+            tau * dt
+        };
+        self.kin.evaluate_detail(t_kin, Detail::Full, ws)?;
+        gamma_at(records, tau, gamma);
+        Ok(tau * dt)
+    }
+
+    /// One Runge–Kutta wake step with the old rows `0..R` extrapolated (module docs, "Far
+    /// wake"); `split` = (R, R_next) from [`WakeStepper::far_split`].
+    #[allow(clippy::too_many_arguments)]
+    fn step_split(
+        &self,
+        wake: &mut Wake,
+        input: &AeroInput,
+        records: &[StepRecord],
+        (step1, k): (usize, usize),
+        first_free_row: usize,
+        k1: Option<Vec<V3>>,
+        segments: &mut Segments,
+        far: &mut FarWakeState,
+        split: FarSplit,
+    ) -> Result<(), SimError> {
+        let dt = self.time_step;
+        let step0 = step1 - k;
+        let FarSplit {
+            growth,
+            r0,
+            r_old,
+            r_next,
+        } = split;
+        let growth = &growth;
+        let sum = |w: &Wake, segs: &Segments| -> Vec<V3> {
+            if segs.is_empty() {
+                vec![V3::zeros(); w.points.len() - first_free_row.min(w.rows()) * w.columns]
+            } else {
+                w.induced_velocity(segs, self.params, first_free_row, self.mirror)
+            }
+        };
+        let mut ws = WingState::default();
+        let mut gamma = Vec::new();
+        // Stage 1 (t0): the old rows, the row(s) turning old during the step, the rest.
+        let t0 = self.wing_at(records, (step0, k), 0.0, &mut ws, &mut gamma)?;
+        let bound = BoundLattice {
+            quarter_chord: &ws.edge_quarter_chord,
+            gamma: &gamma,
+        };
+        let mut part = Segments::default();
+        let lattice = |groups: std::ops::Range<usize>, out: &mut Segments| {
+            wake.segments_at_time_in(Some(&bound), growth, r0, t0, dt, groups, out)
+        };
+        lattice(0..r_old, &mut part);
+        let u_old = sum(wake, &part);
+        lattice(r_old..r_next, &mut part);
+        let u_turning = sum(wake, &part);
+        let k1 = match k1 {
+            Some(u) => u,
+            None => {
+                lattice(r_old..usize::MAX, segments);
+                let mut u = sum(wake, segments);
+                for (a, b) in u.iter_mut().zip(&u_old) {
+                    *a += b;
+                }
+                u
+            }
+        };
+        check_wake_velocity(&k1, input, self.speed, wake.columns, step1, t0)?;
+        let slope = far.slope(wake, first_free_row, r_old, &u_old);
+        far.store(wake, first_free_row, r_next, &u_old, &u_turning);
+        let dt_w = k as f64 * dt;
+        wake.step_runge_kutta(
+            self.params.integrator,
+            dt_w,
+            first_free_row,
+            Some(k1),
+            |w, c| {
+                let t = self.wing_at(records, (step0, k), c, &mut ws, &mut gamma)?;
+                let bound = BoundLattice {
+                    quarter_chord: &ws.edge_quarter_chord,
+                    gamma: &gamma,
+                };
+                w.segments_at_time_in(Some(&bound), growth, r0, t, dt, r_old..usize::MAX, segments);
+                let mut u = sum(w, segments);
+                for ((a, b), d) in u.iter_mut().zip(&u_old).zip(&slope) {
+                    *a += b + d * c;
+                }
+                check_wake_velocity(&u, input, self.speed, w.columns, step1, t)?;
+                Ok::<_, SimError>(u)
+            },
+        )
+    }
+}
+
+/// The split of one wake step's sources (see [`WakeStepper::far_split`]).
+struct FarSplit {
+    growth: CoreGrowth,
+    r0: f64,
+    /// Rows old at the step's start (groups 0..r_old are summed once).
+    r_old: usize,
+    /// Rows old at the step's end.
+    r_next: usize,
+}
+
+/// The old rows' velocity between the wake steps of [`FarWake::Extrapolated`] (module docs).
+#[derive(Debug, Default)]
+pub struct FarWakeState {
+    /// The old rows the stored velocities are of: shed steps of the oldest and the newest.
+    sources: Option<(usize, usize)>,
+    /// Shed steps of the target rows, oldest first.
+    rows: Vec<usize>,
+    /// Velocity \[m/s\] induced by `sources` at each target point's start of the previous
+    /// step, row-major.
+    velocity: Vec<V3>,
+}
+
+impl FarWakeState {
+    /// Forgets the stored velocities.
+    pub fn clear(&mut self) {
+        self.sources = None;
+        self.rows.clear();
+        self.velocity.clear();
+    }
+
+    /// The old rows `0..r_old` of `wake` as (oldest, newest) shed steps.
+    fn key(wake: &Wake, r_old: usize) -> Option<(usize, usize)> {
+        (r_old > 0).then(|| (wake.shed_step[0], wake.shed_step[r_old - 1]))
+    }
+
+    /// u_S(t0) − u_S(t0 − Δt_w) at every target point (rows `first_row..`), zero where the
+    /// previous value is not of the same old rows or the point is new.
+    fn slope(&self, wake: &Wake, first_row: usize, r_old: usize, u_old: &[V3]) -> Vec<V3> {
+        let mut d = vec![V3::zeros(); u_old.len()];
+        if self.sources.is_none() || self.sources != Self::key(wake, r_old) {
+            return d;
+        }
+        let cols = wake.columns;
+        for (m, r) in (first_row.min(wake.rows())..wake.rows()).enumerate() {
+            if let Ok(q) = self.rows.binary_search(&wake.shed_step[r]) {
+                for j in 0..cols {
+                    d[m * cols + j] = u_old[m * cols + j] - self.velocity[q * cols + j];
+                }
+            }
+        }
+        d
+    }
+
+    /// Keeps u_S + u_turning, the velocity of the rows `0..r_next` (old at the next step's
+    /// start), at the current points.
+    fn store(
+        &mut self,
+        wake: &Wake,
+        first_row: usize,
+        r_next: usize,
+        u_old: &[V3],
+        u_turning: &[V3],
+    ) {
+        self.sources = Self::key(wake, r_next);
+        self.rows.clear();
+        self.rows
+            .extend_from_slice(&wake.shed_step[first_row.min(wake.rows())..]);
+        self.velocity.clear();
+        self.velocity
+            .extend(u_old.iter().zip(u_turning).map(|(a, b)| a + b));
     }
 }
 

@@ -21,7 +21,30 @@ use wakegait_core::simulation::simulate;
 use wakegait_io::config::{self, Case};
 
 fn case(elements: usize, steps_per_cycle: usize, shed: Option<usize>) -> Case {
+    case_with(elements, steps_per_cycle, shed, "")
+}
+
+/// As [`case`], with `wake_lines` added to the `[wake]` section.
+fn case_with(
+    elements: usize,
+    steps_per_cycle: usize,
+    shed: Option<usize>,
+    wake_lines: &str,
+) -> Case {
     let mut text = config::DEFAULT_CASE_TOML.to_string();
+    // A `key = value` line replaces the built-in case's line of that key (or is added to its
+    // [wake] section).
+    for l in wake_lines.lines().filter(|l| !l.trim().is_empty()) {
+        let key = l.split('=').next().unwrap_or("").trim();
+        let found = text
+            .lines()
+            .find(|line| line.split('=').next().map(str::trim) == Some(key))
+            .map(str::to_string);
+        text = match found {
+            Some(line) => text.replacen(&line, l.trim(), 1),
+            None => text.replacen("[wake]\n", &format!("[wake]\n{}\n", l.trim()), 1),
+        };
+    }
     text = text.replace("max_age_cycles = 1.0", "");
     text = text.replace("age_action = \"freeze\"", "age_action = \"none\"");
     text = text.replace("cycles = 3", "cycles = 2");
@@ -66,14 +89,26 @@ fn halving_difference(elements: usize, steps_per_cycle: usize) -> (f64, f64) {
         }
         b = w;
     }
+    w_distances(&a, &b, coarse.steps_per_cycle, k, elements)
+}
+
+/// (median, p95) [m] of the distances between the rows of W (the last cycle of `a`) and their
+/// partners in `b`.
+fn w_distances(
+    a: &wakegait_core::wake::Wake,
+    b: &wakegait_core::wake::Wake,
+    steps_per_cycle: usize,
+    k: usize,
+    elements: usize,
+) -> (f64, f64) {
     let last = *a.shed_step.last().unwrap();
-    let since = (last + 1).saturating_sub(coarse.steps_per_cycle);
+    let since = (last + 1).saturating_sub(steps_per_cycle);
     let mut d: Vec<f64> = a
-        .matched_row_distances(&b, since)
+        .matched_row_distances(b, since)
         .iter()
         .map(|x| x.2)
         .collect();
-    assert!(d.len() >= coarse.steps_per_cycle / k * (elements + 1) / 2);
+    assert!(d.len() >= steps_per_cycle / k * (elements + 1) / 2);
     d.sort_by(f64::total_cmp);
     let at = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
     (at(0.5), at(0.95))
@@ -92,4 +127,33 @@ fn converges_at_the_default_resolution() {
     let (median, p95) = halving_difference(40, 100);
     assert!(median < 1e-3, "median {median:e} m");
     assert!(p95 < 5e-3, "p95 {p95:e} m");
+}
+
+/// (median, p95) [m] of W with the extrapolated far wake (`lines` added) against every stage
+/// summed, at T/50 (50 aero steps per cycle, a row every step).
+fn far_wake_difference(elements: usize, lines: &str) -> (f64, f64) {
+    let run = |lines: &str| {
+        let c = case_with(elements, 50, Some(1), lines);
+        simulate(&c.params, &mut |_| {}).unwrap().final_wake
+    };
+    let a = run(lines);
+    let b = run("far_wake = \"every-stage\"");
+    w_distances(&a, &b, 50, 1, elements)
+}
+
+/// The extrapolated far wake (default, `wake_step.rs` "Far wake") against summing every stage.
+/// Its error is set by the bound ε on Ω·Δt_w of the extrapolated rows, not by Δt_w (the
+/// split age scales with Δt_w). Measured at 40 elements (`wake_convergence --reference
+/// 'far_wake = "every-stage"'`): ε = 0.1 0.034/0.084 mm, ε = 0.3 0.15/0.71 mm; holding the old
+/// rows' velocity constant over the step instead of extrapolating it gives 0.29/0.95 mm, so
+/// the bounds below (0.05/0.3 mm, a tenth of the time-step error) fail without the slope.
+#[test]
+fn extrapolated_far_wake_is_far_below_the_time_step_error() {
+    let (m1, p1) = far_wake_difference(16, "");
+    let (m3, p3) = far_wake_difference(16, "far_wake_omega_dt = 0.3");
+    eprintln!("extrapolated vs every stage at T/50: eps 0.1 {m1:e}/{p1:e} m, 0.3 {m3:e}/{p3:e} m");
+    // A tenth of the wake's own time-step error at T/50 (median 0.43 mm, p95 4.4 mm).
+    assert!(m1 < 0.05e-3 && p1 < 0.3e-3, "eps 0.1: {m1:e} / {p1:e} m");
+    // The error follows ε.
+    assert!(m3 > 2.0 * m1 && p3 > 2.0 * p1, "eps 0.3: {m3:e} / {p3:e} m");
 }

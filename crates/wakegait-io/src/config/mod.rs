@@ -42,8 +42,9 @@ use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::simulation::{DEFAULT_CYCLES, DEFAULT_ELEMENTS, DEFAULT_STEPS_PER_CYCLE};
 use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
 use wakegait_core::wake::{
-    AgeLimit, CoreGrowth, DEFAULT_FREEZE_AFTER_CYCLES, Precision, RingCirculation, Symmetry,
-    WakeIntegrator, WakeMode, WakeParams, default_shed_interval,
+    AgeLimit, CoreGrowth, DEFAULT_FAR_WAKE_OMEGA_DT, DEFAULT_FREEZE_AFTER_CYCLES, FarWake,
+    Precision, RingCirculation, Symmetry, WakeIntegrator, WakeMode, WakeParams,
+    default_shed_interval,
 };
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.

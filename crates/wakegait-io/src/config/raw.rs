@@ -159,18 +159,28 @@ pub struct RawWake {
     pub symmetry: Option<RawSymmetry>,
     /// Wake time step in aero steps: a row is shed (and the wake advanced) every k steps.
     pub shed_every_steps: Option<i64>,
-    /// Arithmetic of the free wake's direct sums: "f64" (default) or "f32".
+    /// Arithmetic of the free wake's direct sums: "f32" or "f64" (default: the core's
+    /// `WakeParams::default()`, as for every key of this section).
     pub precision: Option<RawPrecision>,
-    /// Eddy-viscosity coefficient δ of the core growth σ² = σ0² + 4δν·age (default 100; 0 = no
-    /// growth).
+    /// Eddy-viscosity coefficient δ of the core growth σ² = σ0² + 4δν·age (0 = no growth).
     pub core_growth_delta: Option<f64>,
-    /// Kinematic viscosity ν of the core growth [m²/s] (default 1.5e-5, air).
+    /// Kinematic viscosity ν of the core growth [m²/s].
     pub kinematic_viscosity: Option<f64>,
-    /// Time integrator of a free wake: "runge-kutta4" (default), "runge-kutta3" or
-    /// "adams-bashforth2".
+    /// Time integrator of a free wake: "runge-kutta4", "runge-kutta3" or "adams-bashforth2".
     pub integrator: Option<RawIntegrator>,
-    /// Circulation of a wake ring: "mid-interval" (default) or "at-shedding".
+    /// Circulation of a wake ring: "mid-interval" or "at-shedding".
     pub ring_circulation: Option<RawRingCirculation>,
+    /// How Runge–Kutta wake steps sum the old rows: "extrapolated" or "every-stage".
+    pub far_wake: Option<RawFarWake>,
+    /// Bound on Ω·Δt_w of the rows "extrapolated" sums once per step (0 < value ≤ 0.5).
+    pub far_wake_omega_dt: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawFarWake {
+    Extrapolated,
+    EveryStage,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]

@@ -137,7 +137,9 @@ pub(super) fn validate_wake(
         eddy_viscosity_factor,
         kinematic_viscosity,
     });
+    let far_wake = far_wake(ctx, wk, d.far_wake)?;
     Ok(WakeParams {
+        far_wake,
         core_growth,
         shed_interval,
         precision: match wk.precision.unwrap_or(match d.precision {
@@ -166,5 +168,30 @@ pub(super) fn validate_wake(
             Some(RawRingCirculation::MidInterval) => RingCirculation::MidInterval,
             Some(RawRingCirculation::AtShedding) => RingCirculation::AtShedding,
         },
+    })
+}
+
+/// `wake.far_wake` and `wake.far_wake_omega_dt` (defaults from `default`).
+fn far_wake(ctx: &str, wk: &RawWake, default: FarWake) -> Result<FarWake, ConfigError> {
+    let default_bound = match default {
+        FarWake::Extrapolated { max_omega_dt } => max_omega_dt,
+        FarWake::EveryStage => DEFAULT_FAR_WAKE_OMEGA_DT,
+    };
+    let bound = wk
+        .far_wake_omega_dt
+        .map(|v| check_range(ctx, "wake.far_wake_omega_dt", v, 0.0, 0.5, true))
+        .transpose()?
+        .unwrap_or(default_bound);
+    Ok(match wk.far_wake {
+        None => match default {
+            FarWake::Extrapolated { .. } => FarWake::Extrapolated {
+                max_omega_dt: bound,
+            },
+            FarWake::EveryStage => FarWake::EveryStage,
+        },
+        Some(RawFarWake::Extrapolated) => FarWake::Extrapolated {
+            max_omega_dt: bound,
+        },
+        Some(RawFarWake::EveryStage) => FarWake::EveryStage,
     })
 }
