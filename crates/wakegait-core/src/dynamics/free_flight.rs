@@ -33,7 +33,7 @@ use crate::kinematics::{BodyState, Detail, Kinematics, V3, WingState};
 use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, fill_input};
 use crate::wake::{AgeLimit, BoundLattice, Wake, WakeMode};
 
-use super::body::{BodyModel, Load, MomentumState, euler_angles, loads};
+use super::body::{BodyModel, Load, LoadModel, MomentumState, euler_angles};
 use super::mass::MassProperties;
 use super::primer::Primer;
 
@@ -241,8 +241,8 @@ pub fn simulate_free(
     let mut in0 = AeroInput::default();
     fill_input(&ws0, &case.aero, &mut in0);
     ll.outputs(&xi, &in0, &mut out);
-    let rates = (V3::zeros(), V3::zeros());
-    let rec0 = loads(0, &kin, &ws0, &body, rates, &ll, &out, &in0, dt, &mut None)?;
+    let loads = LoadModel { ll: &ll, dt };
+    let rec0 = loads.record(&kin, 0, &ws0, &body, (&in0, &out), &mut None)?;
     let (mut f0, mut m0) = (rec0.force, rec0.moment);
     let (mut f_prev, mut m_prev) = (f0, m0);
     let mut records = vec![rec0];
@@ -319,13 +319,10 @@ pub fn simulate_free(
         check_finite(&xi, step, t1, n)?;
         // 3. Loads at t1 with the predicted body.
         ll.outputs(&xi, &in1, &mut out);
-        let rates_p = (V3::zeros(), V3::zeros());
         // dw/dt of the added mass is computed once per step, at the predicted state, and reused
         // for the corrected load (the two body states differ by O(Δt³)).
         let mut accel = None;
-        let rec_p = loads(
-            step, &kin, &ws1, &b1p, rates_p, &ll, &out, &in1, dt, &mut accel,
-        )?;
+        let rec_p = loads.record(&kin, step, &ws1, &b1p, (&in1, &out), &mut accel)?;
         // 4. Corrector: the load linear between t0 and t1.
         let corr = Load {
             force: f0,
@@ -338,10 +335,7 @@ pub fn simulate_free(
         kin.evaluate_with_body(t1, Detail::Full, &b1, &mut ws1)?;
         fill_input(&ws1, &case.aero, &mut in1);
         ll.outputs(&xi, &in1, &mut out);
-        let rates = (V3::zeros(), V3::zeros());
-        let rec = loads(
-            step, &kin, &ws1, &b1, rates, &ll, &out, &in1, dt, &mut accel,
-        )?;
+        let rec = loads.record(&kin, step, &ws1, &b1, (&in1, &out), &mut accel)?;
         (f_prev, m_prev) = (f0, m0);
         (f0, m0) = (rec.force, rec.moment);
         records.push(rec);
