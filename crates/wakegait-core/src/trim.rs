@@ -113,7 +113,7 @@ pub fn cycle_mean(
     c.aero.min_airspeed = case.aero.min_airspeed;
     c.solver.time_step = 1.0 / (c.gait.frequency * steps_per_cycle as f64);
     c.solver.steps = steps_per_cycle * cycles;
-    // The trim model predicts the free-flight plant, whose loads (dynamics::loads) do not yet
+    // The trim model predicts the free-flight plant, whose loads (dynamics::body::LoadModel::record) do not yet
     // include the non-circulatory pitching couple (crate::aero): leave it out here too.
     c.aero.pitching_couple = false;
     let r = simulate(&c, &mut |_| {})?;
