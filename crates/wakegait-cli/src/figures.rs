@@ -57,32 +57,30 @@ pub fn write_case_figures(dir: &Path, case: &Case, r: &SimulationResult) -> Resu
     let x = cycle_fraction(case, r);
     let lift: Vec<f64> = last.iter().map(|s| s.force.z).collect();
     let thrust: Vec<f64> = last.iter().map(|s| s.force.x).collect();
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    // Cycle means from the core (the F̄ of summary.json's mean_lift_N / mean_thrust_N).
+    let mean = r.mean_force_last_cycle(case.steps_per_cycle);
     let shade = downstrokes(case, r);
-    let panel = |label: &str, y: Vec<f64>, color: [u8; 3]| {
-        let m = mean(&y);
-        Panel {
-            x_label: "t/T (last cycle) [-]".into(),
-            y_label: label.into(),
-            series: vec![Series {
-                label: String::new(),
-                x: x.clone(),
-                y,
-                color: Some(color),
-                ..Default::default()
-            }],
-            hlines: vec![(m, format!("cycle mean {m:.4} N"))],
-            shade: shade.clone(),
-            shade_label: "downstroke".into(),
-            x_range: Some((0.0, 1.0)),
+    let panel = |label: &str, y: Vec<f64>, m: f64, color: [u8; 3]| Panel {
+        x_label: "t/T (last cycle) [-]".into(),
+        y_label: label.into(),
+        series: vec![Series {
+            label: String::new(),
+            x: x.clone(),
+            y,
+            color: Some(color),
             ..Default::default()
-        }
+        }],
+        hlines: vec![(m, format!("cycle mean {m:.4} N"))],
+        shade: shade.clone(),
+        shade_label: "downstroke".into(),
+        x_range: Some((0.0, 1.0)),
+        ..Default::default()
     };
     let chart = LineChart {
         title: format!("{}: forces over the last gait cycle", case.name),
         panels: vec![
-            panel("lift [N]", lift, [0, 114, 178]),
-            panel("thrust [N]", thrust, [213, 94, 0]),
+            panel("lift [N]", lift, mean.z, [0, 114, 178]),
+            panel("thrust [N]", thrust, mean.x, [213, 94, 0]),
         ],
         ..Default::default()
     };
