@@ -264,7 +264,7 @@ pub const DEFAULT_FREEZE_AFTER_CYCLES: Option<f64> = Some(1.0);
 pub struct WakeParams {
     /// How the wake moves (default free).
     pub mode: WakeMode,
-    /// Vortex core of all segments; default Lamb–Oseen r_c = 0.01 m (≈ 0.07 c̄, DESIGN.md §6).
+    /// Vortex core of all segments (default [`CoreModel::default`]).
     pub core: CoreModel,
     /// Direct or tree summation of the Biot–Savart sums (default: automatic).
     pub summation: Summation,
@@ -292,7 +292,7 @@ impl Default for WakeParams {
     fn default() -> Self {
         Self {
             mode: WakeMode::Free,
-            core: CoreModel::LambOseen { radius: 0.01 },
+            core: CoreModel::default(),
             summation: Summation::default(),
             age_limit: None,
             symmetry: Symmetry::Auto,
