@@ -73,7 +73,10 @@ pub use vorticity::{segment_vorticity, vorticity_at, vorticity_on_grid, vorticit
 /// 1.1e−7 of the peak core vorticity per segment.
 pub const DEFAULT_CUTOFF_SIGMAS: f64 = 4.0;
 
-/// Default core radius r_c = σ \[m\]: about 0.07 c̄, 1 cm in the paper case (DESIGN.md §6).
+/// Default σ \[m\] of the filament vorticity ([`VorticityMethod::default`]) and the σ given to
+/// the singular kernel's vorticity ([`FieldParams::for_core`]): the radius of the default
+/// velocity core [`CoreModel::default`] (1 cm, about 0.07 c̄ of the paper case, DESIGN.md §6;
+/// a unit test keeps the two equal).
 pub const DEFAULT_CORE_RADIUS: f64 = 0.01;
 
 /// Default floor of the filament vorticity [1/s]: a segment's contribution below it is dropped
@@ -159,26 +162,16 @@ impl VorticityMethod {
 }
 
 /// Parameters of the field computations: the one place that holds the velocity core, the
-/// vorticity method, its cutoff and its floor (DESIGN.md §7).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// vorticity method, its cutoff and its floor (DESIGN.md §7). `Default`: the defaults of
+/// [`CoreModel`] and [`VorticityMethod`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FieldParams {
-    /// Core model of the velocity kernel. Default Lamb–Oseen, r_c = [`DEFAULT_CORE_RADIUS`]
-    /// (DESIGN.md §6).
+    /// Core model of the velocity kernel. Default [`CoreModel::default`] (Lamb–Oseen,
+    /// r_c = 1 cm, DESIGN.md §6).
     pub core: CoreModel,
     /// Vorticity method. Default Gaussian filaments with σ = r_c, a 4σ cutoff and a 0.1 1/s
     /// floor ([`VorticityMethod::default`]).
     pub vorticity: VorticityMethod,
-}
-
-impl Default for FieldParams {
-    fn default() -> Self {
-        Self {
-            core: CoreModel::LambOseen {
-                radius: DEFAULT_CORE_RADIUS,
-            },
-            vorticity: VorticityMethod::default(),
-        }
-    }
 }
 
 impl FieldParams {
@@ -315,5 +308,18 @@ pub fn vorticity_field(
                 grid,
             ))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_sigma_is_the_default_core_radius() {
+        assert_eq!(CoreModel::default().radius(), Some(DEFAULT_CORE_RADIUS));
+        let d = FieldParams::default();
+        assert_eq!(d, FieldParams::for_core(CoreModel::default()));
+        assert_eq!(d.vorticity.sigma(), Some(DEFAULT_CORE_RADIUS));
     }
 }
