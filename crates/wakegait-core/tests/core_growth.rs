@@ -5,7 +5,7 @@ mod common;
 use wakegait_core::biot_savart::{CoreModel, Points, SplitMix64, induced_velocity};
 use wakegait_core::biot_savart_f32::induced_velocity_f32;
 use wakegait_core::geometry::Planform;
-use wakegait_core::kinematics::{FourierSeries, Morphing};
+use wakegait_core::kinematics::Morphing;
 use wakegait_core::simulation::simulate;
 use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
 use wakegait_core::wake::{BoundLattice, CoreGrowth, WakeMode};
@@ -106,17 +106,7 @@ fn segment_cores_grow_with_their_age() {
     // streamwise edges the mean age of their two rows, the bound vortex age 0; each radius is
     // σ² = σ0² + 4δν·age (the law of the kernel's Gaussian core, DESIGN.md §6: not OLAF's
     // peak-radius form with α = 1.25643, which grows σ 1.26× too fast), compared to round-off.
-    let mut c = common::paper_case(
-        Morphing::Rigid {
-            flap: FourierSeries::sine(30f64.to_radians()),
-            pitch: FourierSeries::constant(5f64.to_radians()),
-        },
-        Planform::Rectangular,
-        8,
-        20,
-        1,
-    );
-    c.wake.mode = WakeMode::Prescribed;
+    let c = common::rigid_flapping_prescribed_case();
     let r = simulate(&c, &mut |_| {}).unwrap();
     let w = &r.final_wake;
     let growth = CoreGrowth {

@@ -24,24 +24,12 @@ use wakegait_core::field::{
     DEFAULT_CUTOFF_SIGMAS, DEFAULT_VORTICITY_FLOOR, FieldParams, Grid, GridResolution,
     VorticityMethod, vorticity_field, vorticity_on_grid_above,
 };
-use wakegait_core::geometry::Planform;
-use wakegait_core::kinematics::{FourierSeries, Morphing};
 use wakegait_core::simulation::simulate;
-use wakegait_core::wake::{BoundLattice, CoreGrowth, WakeMode};
+use wakegait_core::wake::{BoundLattice, CoreGrowth};
 
 #[test]
 fn snapshot_fields_use_each_segments_grown_core_and_the_core_field_defaults() {
-    let mut c = common::paper_case(
-        Morphing::Rigid {
-            flap: FourierSeries::sine(30f64.to_radians()),
-            pitch: FourierSeries::constant(5f64.to_radians()),
-        },
-        Planform::Rectangular,
-        8,
-        20,
-        1,
-    );
-    c.wake.mode = WakeMode::Prescribed;
+    let mut c = common::rigid_flapping_prescribed_case();
     let growth = CoreGrowth {
         eddy_viscosity_factor: 40.0,
         kinematic_viscosity: 1.5e-5,

@@ -72,6 +72,24 @@ pub fn settled_elliptic_case(span: f64, mean_chord: f64, alpha: f64) -> CasePara
     case
 }
 
+/// The paper's flight condition with a rigid rectangular wing flapping ±30° (sine) at 5° pitch,
+/// 8 elements, 20 steps per cycle, 1 cycle, prescribed wake (its rows stay where they were
+/// shed).
+pub fn rigid_flapping_prescribed_case() -> CaseParams {
+    let mut c = paper_case(
+        Morphing::Rigid {
+            flap: FourierSeries::sine(30f64.to_radians()),
+            pitch: FourierSeries::constant(5f64.to_radians()),
+        },
+        Planform::Rectangular,
+        8,
+        20,
+        1,
+    );
+    c.wake.mode = WakeMode::Prescribed;
+    c
+}
+
 /// The paper's flight condition (DESIGN.md §1) with a given morphing, no wake.
 pub fn paper_case(
     morphing: Morphing,
