@@ -60,11 +60,11 @@ fn time_case(text: &str, reps: usize) -> Result<f64, Failure> {
     let mut err = None;
     let t = best_of(reps, || {
         if let Err(e) = simulate(&case.params, &mut |_| {}) {
-            err = Some(e.to_string());
+            err = Some(e);
         }
     });
     match err {
-        Some(e) => Err(Failure::Run(e)),
+        Some(e) => Err(Failure::simulation("bench case")(e)),
         None => Ok(t),
     }
 }
@@ -83,7 +83,7 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
-        .map_err(|e| Failure::Run(e.to_string()))?;
+        .map_err(Failure::step("thread pool"))?;
     let t1 = one.install(|| best_of(reps, || induced_velocity(&segs, &pts, core, &mut out)));
     let tn = best_of(reps, || induced_velocity(&segs, &pts, core, &mut out));
     let t1_f32 =

@@ -13,9 +13,8 @@ use wakegait_plot::{LineChart, Panel, Series, line_chart};
 use crate::Failure;
 
 fn write_png(path: &Path, png: Result<Vec<u8>, wakegait_plot::PlotError>) -> Result<(), Failure> {
-    let bytes = png.map_err(|e| Failure::Run(format!("figure {}: {e}", path.display())))?;
-    write_atomic(path, &bytes)
-        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
+    let bytes = png.map_err(Failure::figure(format!("figure {}", path.display())))?;
+    write_atomic(path, &bytes).map_err(Failure::write(path))
 }
 
 /// Phase of the last cycle as a fraction t/T ∈ [0, 1] for each record of it.
@@ -51,8 +50,7 @@ fn downstrokes(case: &Case, r: &SimulationResult) -> Vec<(f64, f64)> {
 }
 
 pub fn write_case_figures(dir: &Path, case: &Case, r: &SimulationResult) -> Result<(), Failure> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Failure::Run(format!("cannot create {}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(Failure::create(dir))?;
     let last = r.last_cycle(case.steps_per_cycle);
     let x = cycle_fraction(case, r);
     let lift: Vec<f64> = last.iter().map(|s| s.force.z).collect();

@@ -7,27 +7,15 @@
 
 pub mod bench;
 pub mod design;
+mod failure;
 pub mod figures;
 pub mod post;
 pub mod run;
 pub mod trim;
 pub mod viewer;
 
-use wakegait_io::config::{self, ConfigError};
-
-/// An error with its exit code.
-pub enum Failure {
-    /// Invalid input: exit code 2.
-    Input(String),
-    /// Numerical or I/O failure: exit code 1.
-    Run(String),
-}
-
-impl From<ConfigError> for Failure {
-    fn from(e: ConfigError) -> Self {
-        Failure::Input(e.to_string())
-    }
-}
+pub use failure::{BoxedError, Failure};
+use wakegait_io::config;
 
 /// `wakegait check`: validate every case, and the `[design]` section where there is one.
 pub fn check(path: &std::path::Path) -> Result<(), Failure> {

@@ -109,11 +109,11 @@ pub fn figure_phases(case: &Case) -> Vec<FigurePhase> {
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Failure + '_ {
-    move |e| Failure::Run(format!("cannot write {}: {e}", path.display()))
+    Failure::write(path)
 }
 
 fn png(path: &Path, bytes: Result<Vec<u8>, wakegait_plot::PlotError>) -> Result<(), Failure> {
-    let b = bytes.map_err(|e| Failure::Run(format!("figure {}: {e}", path.display())))?;
+    let b = bytes.map_err(Failure::figure(format!("figure {}", path.display())))?;
     write_atomic(path, &b).map_err(io(path))
 }
 
@@ -271,9 +271,9 @@ pub fn post_process(
         let segs = lattice(s, case);
         let (lo, hi) = recent_box(s, case.steps_per_cycle);
         let grid = Grid::around(lo, hi, 3.0 * sigma, GridResolution::MaxPoints(GRID_POINTS))
-            .map_err(|e| Failure::Run(format!("grid: {e}")))?;
+            .map_err(Failure::step("grid"))?;
         let omega = vorticity_on_grid_above(&segs, &grid, sigma, 4.0, VORTICITY_FLOOR)
-            .map_err(|e| Failure::Run(format!("vorticity: {e}")))?;
+            .map_err(Failure::step("vorticity"))?;
         let wx: Vec<f64> = omega.iter().map(|w| w[0]).collect();
         let mut meshes = vec![];
         let mut legend = vec![];
@@ -286,7 +286,7 @@ pub fn post_process(
                 let neg: Vec<f64> = wx.iter().map(|v| -v).collect();
                 marching_cubes(&neg, &grid, -level)
             }
-            .map_err(|e| Failure::Run(format!("iso-surface: {e}")))?;
+            .map_err(Failure::step("iso-surface"))?;
             if level.abs() == 100.0 {
                 vol100 += mesh.enclosed_volume().abs();
             }
@@ -305,7 +305,7 @@ pub fn post_process(
                     s.step
                 ));
                 let xml = polydata_xml_encoded(&mesh_to_polydata(&mesh), Encoding::ZlibF32)
-                    .map_err(|e| Failure::Run(e.to_string()))?;
+                    .map_err(Failure::step(path.display().to_string()))?;
                 write_atomic(&path, xml.as_bytes()).map_err(io(&path))?;
             }
             if !mesh.triangles.is_empty() {
@@ -337,7 +337,7 @@ pub fn post_process(
                 )],
             };
             let xml = imagedata_xml_encoded(&img, Encoding::ZlibF32)
-                .map_err(|e| Failure::Run(e.to_string()))?;
+                .map_err(Failure::step(path.display().to_string()))?;
             write_atomic(&path, xml.as_bytes()).map_err(io(&path))?;
         }
         let (wv, wt, _) = wing_mesh(&s.wing, &s.gamma);
@@ -359,7 +359,7 @@ pub fn post_process(
             ..Default::default()
         };
         scene.fit_camera(-140.0, 25.0);
-        let view = render_scene(&scene).map_err(|e| Failure::Run(format!("iso view: {e}")))?;
+        let view = render_scene(&scene).map_err(Failure::figure("iso view"))?;
         png(
             &figs.join(format!("iso_{:05}.png", s.step)),
             Ok(view.clone()),
@@ -382,7 +382,7 @@ pub fn post_process(
             dims: [1, ny, nz],
         };
         let om = vorticity_on_grid_above(&segs, &plane, sigma, 4.0, VORTICITY_FLOOR)
-            .map_err(|e| Failure::Run(format!("section: {e}")))?;
+            .map_err(Failure::step("section"))?;
         let values: Vec<f64> = om.iter().map(|w| w[0]).collect();
         let mut pts = Points::default();
         let stride = 8;
@@ -458,7 +458,7 @@ pub fn post_process(
             ..Default::default()
         };
         scene.fit_camera(-150.0, 35.0);
-        wing_views.push(render_scene(&scene).map_err(|e| Failure::Run(format!("wing view: {e}")))?);
+        wing_views.push(render_scene(&scene).map_err(Failure::figure("wing view"))?);
         titles.push(ph.label.clone());
     }
     if !sections.is_empty() {
@@ -553,7 +553,7 @@ pub fn wake_structure_figure(
                 ..scene.camera
             };
         }
-        render_scene(&scene).map_err(|e| Failure::Run(format!("wake view: {e}")))
+        render_scene(&scene).map_err(Failure::figure("wake view"))
     };
     let (oblique, side) = rayon::join(
         || view((-130.0, 25.0, "oblique view")),

@@ -28,10 +28,6 @@ fn stage_bar(name: &str) -> ProgressBar {
     bar
 }
 
-fn io_err(what: &Path) -> impl Fn(std::io::Error) -> Failure + '_ {
-    move |e| Failure::Run(format!("cannot write {}: {e}", what.display()))
-}
-
 pub fn run(case_file: Option<&Path>, out: &Path) -> Result<(), Failure> {
     let cases = match case_file {
         Some(p) => config::load_cases(p)?,
@@ -92,9 +88,11 @@ pub fn run_cases(
         });
         let dir = out.map(|o| o.join(&case.name)).unwrap_or_default();
         if out.is_some() {
-            results::write_case_tables(&dir, &result, wake.as_ref()).map_err(io_err(&dir))?;
+            results::write_case_tables(&dir, &result, wake.as_ref())
+                .map_err(Failure::write(&dir))?;
             if case.output.vtk && case.params.wake.mode != WakeMode::Off {
-                results::write_vtk_series(&dir.join("wake"), &result).map_err(io_err(&dir))?;
+                results::write_vtk_series(&dir.join("wake"), &result)
+                    .map_err(Failure::write(&dir))?;
             }
         }
         let strengths = vortex_strengths(result.last_cycle(case.steps_per_cycle));
@@ -158,14 +156,14 @@ pub fn run_cases(
     let Some(out) = out else {
         return Ok(runs);
     };
-    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    std::fs::create_dir_all(out).map_err(Failure::write(out))?;
     if comparison.len() > 1 {
         figures::write_comparison(out, &comparison)?;
     }
     let text = serde_json::to_string_pretty(&json!({ "cases": summaries }))
-        .map_err(|e| Failure::Run(e.to_string()))?;
+        .map_err(Failure::step("summary.json"))?;
     let path = out.join("summary.json");
-    write_atomic(&path, text.as_bytes()).map_err(io_err(&path))?;
+    write_atomic(&path, text.as_bytes()).map_err(Failure::write(&path))?;
     eprintln!("wrote {} case(s) to {}", cases.len(), out.display());
     Ok(runs)
 }
@@ -191,7 +189,7 @@ fn half_stroke_volumes(
         post::VORTICITY_FLOOR,
         as_shed,
     )
-    .map_err(|e| Failure::Run(format!("half-stroke volumes: {e}")))?
+    .map_err(Failure::step("half-stroke volumes"))?
     else {
         return Ok(None);
     };
@@ -229,5 +227,5 @@ fn simulate_with_progress(
         }
     });
     bar.finish_and_clear();
-    result.map_err(|e| Failure::Run(format!("case {}: {e}", case.name)))
+    result.map_err(Failure::simulation(format!("case {}", case.name)))
 }

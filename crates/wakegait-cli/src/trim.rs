@@ -20,8 +20,8 @@ const TRIM_PITCH_BOUNDS_DEG: (f64, f64) = (-45.0, 60.0);
 /// Residual tolerance of the trim per component (m/s², m/s², 1/s²).
 const TRIM_TOLERANCE: f64 = 1e-4;
 
-fn run_err(case: &Case) -> impl Fn(wakegait_core::simulation::SimError) -> Failure + '_ {
-    move |e| Failure::Run(format!("case {}: {e}", case.name))
+fn run_err(case: &Case) -> impl FnOnce(wakegait_core::simulation::SimError) -> Failure {
+    Failure::simulation(format!("case {}", case.name))
 }
 
 /// Evaluation grid of the trim: the case's steps per cycle and cycles (at least 3, so the
@@ -87,13 +87,11 @@ pub fn trim_command(path: &Path, out: &Path) -> Result<(), Failure> {
     for case in &cases {
         let t = trim_case(case)?;
         let dir = out.join(&case.name);
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| Failure::Run(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(&dir).map_err(Failure::create(&dir))?;
         let text = serde_json::to_string_pretty(&trim_json(case, &t))
-            .map_err(|e| Failure::Run(e.to_string()))?;
+            .map_err(Failure::step("trim.json"))?;
         let file = dir.join("trim.json");
-        write_atomic(&file, text.as_bytes())
-            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", file.display())))?;
+        write_atomic(&file, text.as_bytes()).map_err(Failure::write(&file))?;
         if t.trimmed {
             println!(
                 "{}: trimmed at {:.2} m/s: frequency {:.3} Hz, amplitude scale {:.3}, sweep offset {:.2} deg, body pitch {:.2} deg (residual {:.1e}, {:.1e} m/s², {:.1e} 1/s²)",
@@ -137,10 +135,10 @@ pub fn run_free(case: &Case) -> Result<Option<(FreeFlightResult, Value)>, Failur
         Some(g) => {
             let t = trim_case(case)?;
             if !t.trimmed {
-                return Err(Failure::Run(format!(
-                    "case {}: the governor needs a trim, and there is none: {}",
-                    case.name, t.reason
-                )));
+                return Err(Failure::NotTrimmed {
+                    case: case.name.clone(),
+                    reason: t.reason.to_string(),
+                });
             }
             let model = TrimModel::from_trim(
                 &case.params,
@@ -230,10 +228,7 @@ pub fn trajectory_csv(r: &FreeFlightResult) -> String {
 
 /// Writes `trajectory.csv` and `figures/trajectory.png` (height, attitude, primer over time).
 pub fn write_free_outputs(dir: &Path, case: &Case, r: &FreeFlightResult) -> Result<(), Failure> {
-    let io = |p: &Path| {
-        let p = p.display().to_string();
-        move |e: std::io::Error| Failure::Run(format!("cannot write {p}: {e}"))
-    };
+    let io = Failure::write;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let file = dir.join("trajectory.csv");
     write_atomic(&file, trajectory_csv(r).as_bytes()).map_err(io(&file))?;
@@ -301,8 +296,7 @@ pub fn write_free_outputs(dir: &Path, case: &Case, r: &FreeFlightResult) -> Resu
     };
     let figs = dir.join("figures");
     std::fs::create_dir_all(&figs).map_err(io(&figs))?;
-    let png =
-        line_chart(&chart).map_err(|e| Failure::Run(format!("figure trajectory.png: {e}")))?;
+    let png = line_chart(&chart).map_err(Failure::figure("figure trajectory.png"))?;
     let file = figs.join("trajectory.png");
     write_atomic(&file, &png).map_err(io(&file))
 }

@@ -60,7 +60,7 @@ pub struct ViewerSummary {
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Failure + '_ {
-    move |e| Failure::Run(format!("cannot write {}: {e}", path.display()))
+    Failure::write(path)
 }
 
 fn read(path: &Path) -> Result<String, Failure> {
@@ -289,7 +289,7 @@ fn case_data(case_dir: &Path, name: &str) -> Result<Option<CaseData>, Failure> {
             });
             tags.push(tag.clone());
         }
-        let bytes = glb(&meshes).map_err(|e| Failure::Run(format!("case {name}: {e}")))?;
+        let bytes = glb(&meshes).map_err(Failure::step(format!("case {name}")))?;
         out.steps.push((r.step, r.t, tags, bytes));
     }
     Ok(Some(out))

@@ -204,7 +204,7 @@ fn apply_sets_the_planform_and_rejects_a_non_positive_tip_chord() {
         upper: 0.30,
     }])
     .unwrap();
-    let err = wide.apply(&small(), &[0.25]).unwrap_err();
+    let err = wide.apply(&small(), &[0.25]).unwrap_err().to_string();
     assert!(
         err.contains("proximal_chord") && err.contains("tip chord"),
         "{err}"
@@ -327,7 +327,7 @@ fn a_linkage_that_does_not_close_is_infeasible_not_a_crash() {
         p.gait.left,
         Morphing::KineticSculpture(LinkageParams::default())
     );
-    let err = s.apply(&base, &[0.3]).unwrap_err();
+    let err = s.apply(&base, &[0.3]).unwrap_err().to_string();
     assert!(
         err.contains("linkage_scale") && err.contains("does not close"),
         "{err}"

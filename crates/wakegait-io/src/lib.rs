@@ -5,6 +5,7 @@
 pub mod atomic;
 pub mod config;
 pub mod design_config;
+pub mod evaluations;
 pub mod gltf;
 pub mod results;
 pub mod vtk;

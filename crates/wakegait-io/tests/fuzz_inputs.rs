@@ -1,9 +1,12 @@
-//! Fuzzing the inputs a user hands the program (issue 13): case files, `[design]` sections and
-//! design targets (`wake_points.csv`). Each input is a random mutation of a valid one — a value
+//! Fuzzing the inputs a user hands the program (issue 13): case files, `[design]` sections,
+//! design targets (`wake_points.csv`) and the evaluations log that `wakegait design --resume`
+//! reads back (`evaluations.csv`, [`wakegait_io::evaluations`]). Each input is a random mutation of a valid one — a value
 //! replaced by one of another type or out of range (NaN, ±∞, huge, negative, empty, nested), a
 //! key deleted or invented, a table duplicated, bytes flipped, inserted, deleted or the text cut —
 //! and must be accepted or rejected with a [`ConfigError`], never a panic. A rejection that names
-//! a field must name a non-empty one with the allowed range.
+//! a field must name a non-empty one with the allowed range. A rejected log names its line
+//! (within the file) and, for a bad number, its column; an accepted log gives records that
+//! write and read back bit-identical and that a search replays without a panic.
 //!
 //! Count: `WAKEGAIT_FUZZ_INPUTS` inputs per target (default 10 000, what CI runs; the long run
 //! reported in the README used 1 000 000: `WAKEGAIT_FUZZ_INPUTS=1000000 cargo test --release
@@ -13,8 +16,13 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
+use wakegait_core::design::{
+    self, Bounds, DesignSpace, DesignVariable, Evaluation, Method, NelderMeadOptions, Record,
+    SearchOptions, WakeMatch,
+};
 use wakegait_io::config::{ConfigError, DEFAULT_CASE_TOML, parse_cases};
 use wakegait_io::design_config::{parse_design, parse_wake_points};
+use wakegait_io::evaluations::{LogProblem, log_text, parse_log};
 
 /// xorshift64*: a tiny seeded generator (no RNG dependency).
 struct Rng(u64);
@@ -213,6 +221,34 @@ fn mutate_bytes(rng: &mut Rng, text: &str) -> String {
     String::from_utf8_lossy(&b).into_owned()
 }
 
+/// Replaces random comma-separated fields with `fields`, drops or duplicates lines (the text
+/// is joined without a final `\n`).
+fn mutate_lines(rng: &mut Rng, text: &str, fields: &[&str]) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for _ in 0..1 + rng.below(3) {
+        let i = rng.below(lines.len());
+        match rng.below(4) {
+            0 => {
+                lines.remove(i);
+            }
+            1 => {
+                let l = lines[i].clone();
+                lines.insert(i, l);
+            }
+            _ => {
+                let mut f: Vec<String> = lines[i].split(',').map(str::to_string).collect();
+                let j = rng.below(f.len());
+                f[j] = rng.pick(fields).to_string();
+                lines[i] = f.join(",");
+            }
+        }
+        if lines.is_empty() {
+            break;
+        }
+    }
+    lines.join("\n")
+}
+
 fn check_error(e: &ConfigError, input: &str) {
     let msg = e.to_string();
     assert!(!msg.is_empty(), "empty message for:\n{input}");
@@ -336,30 +372,7 @@ fn mutated_design_targets_never_panic() {
         let input = if rng.below(2) == 0 {
             mutate_bytes(&mut rng, &seed)
         } else {
-            // Replace random fields with edge values, drop or duplicate lines.
-            let mut lines: Vec<String> = seed.lines().map(str::to_string).collect();
-            for _ in 0..1 + rng.below(3) {
-                let i = rng.below(lines.len());
-                match rng.below(4) {
-                    0 => {
-                        lines.remove(i);
-                    }
-                    1 => {
-                        let l = lines[i].clone();
-                        lines.insert(i, l);
-                    }
-                    _ => {
-                        let mut f: Vec<String> = lines[i].split(',').map(str::to_string).collect();
-                        let j = rng.below(f.len());
-                        f[j] = rng.pick(&fields).to_string();
-                        lines[i] = f.join(",");
-                    }
-                }
-                if lines.is_empty() {
-                    break;
-                }
-            }
-            lines.join("\n")
+            mutate_lines(&mut rng, &seed, &fields)
         };
         match no_panic("wake_points.csv", k, &input, || {
             parse_wake_points(&input, "fuzz")
@@ -380,4 +393,163 @@ fn mutated_design_targets_never_panic() {
     }
     eprintln!("{n} mutated design targets: {accepted} accepted, {rejected} rejected");
     assert!(rejected > n / 2);
+}
+
+/// The design space of the resume-log fuzz: the paper's two variables.
+fn log_space() -> DesignSpace {
+    DesignSpace::new(vec![
+        Bounds {
+            variable: DesignVariable::ProximalChord,
+            lower: 0.08,
+            upper: 0.20,
+        },
+        Bounds {
+            variable: DesignVariable::DistalSweep,
+            lower: 0.0,
+            upper: 40.0,
+        },
+    ])
+    .expect("valid space")
+}
+
+fn log_search() -> SearchOptions {
+    SearchOptions {
+        method: Method::NelderMead(NelderMeadOptions::default()),
+        max_evaluations: 24,
+    }
+}
+
+/// A cheap stand-in for the wake objective: a quadratic bowl, infeasible past c_p = 0.19 m
+/// (with a reason holding a comma and quotes, as the tip-chord message may).
+fn bowl(x: &[f64]) -> Evaluation {
+    if x[0] > 0.19 {
+        return Evaluation::Infeasible(format!(
+            "wing.tip_chord = {}: allowed > 0, \"c_t\"",
+            0.2 - x[0]
+        ));
+    }
+    Evaluation::Ok(WakeMatch {
+        cost_m2: (x[0] - 0.143).powi(2) + (1e-3 * (x[1] - 17.3)).powi(2),
+        circulation_rms: (x[1] > 20.0).then_some(x[1] * 1e-4),
+    })
+}
+
+/// Records compared bit for bit (Debug prints the shortest round-trip form, −0 included).
+fn bits(records: &[Record]) -> String {
+    format!("{records:?}")
+}
+
+#[test]
+fn mutated_resume_logs_never_panic() {
+    let space = log_space();
+    let names = space.names();
+    let search = |known: &[Record]| {
+        design::search(&space, &log_search(), &bowl, known, &|_: &Record| {})
+            .expect("valid search options")
+    };
+    let mut seed_records = search(&[]).records;
+    seed_records[1].evaluation = Evaluation::Failed("exploded at step 3, element 2".into());
+    let seed = log_text(&names, &seed_records);
+    assert_eq!(
+        bits(&parse_log(&seed, &names).expect("the seed parses").records),
+        bits(&seed_records)
+    );
+    let columns: Vec<String> = ["index"]
+        .into_iter()
+        .map(String::from)
+        .chain(names.iter().cloned())
+        .chain(
+            [
+                "cost_m2",
+                "rms_mm",
+                "circulation_rms_m2_s",
+                "status",
+                "reason",
+                "wall_time_s",
+            ]
+            .map(String::from),
+        )
+        .collect();
+    let fields = [
+        "",
+        "nan",
+        "NaN",
+        "inf",
+        "-inf",
+        "1e400",
+        "-0",
+        "x",
+        "1.5",
+        "-3",
+        "18446744073709551616",
+        "\"",
+        "\"a,b\"",
+        "ok",
+        "failed",
+        "infeasible",
+        ",",
+        "0",
+        "1e-320",
+    ];
+    let n = inputs();
+    let mut rng = Rng(0x2E5_0BE5);
+    let (mut accepted, mut rejected, mut torn) = (0usize, 0usize, 0usize);
+    for k in 0..n {
+        let mut input = match rng.below(3) {
+            0 => mutate_bytes(&mut rng, &seed),
+            _ => mutate_lines(&mut rng, &seed, &fields),
+        };
+        // mutate_lines drops the final newline; put it back on most inputs so that data lines,
+        // not only torn tails, are checked.
+        if rng.below(4) != 0 && !input.ends_with('\n') {
+            input.push('\n');
+        }
+        match no_panic("evaluations.csv", k, &input, || parse_log(&input, &names)) {
+            Ok(log) => {
+                accepted += 1;
+                torn += usize::from(log.torn);
+                for r in &log.records {
+                    assert!(r.x.len() == names.len() && r.x.iter().all(|v| v.is_finite()));
+                    assert!(r.wall_time_s.is_finite() && r.wall_time_s >= 0.0, "{input}");
+                    if let Evaluation::Ok(m) = &r.evaluation {
+                        assert!(m.cost_m2.is_finite() && m.cost_m2 >= 0.0, "{input}");
+                    }
+                }
+                // What the log is for: written again it reads back the same, bit for bit, and
+                // a search replays it.
+                let again = parse_log(&log_text(&names, &log.records), &names)
+                    .unwrap_or_else(|e| panic!("input {k}: rewritten log rejected: {e}\n{input}"));
+                assert_eq!(bits(&again.records), bits(&log.records), "{input}");
+                let result = no_panic("search replaying", k, &input, || search(&log.records));
+                assert!(result.records.len() <= log_search().max_evaluations);
+            }
+            Err(e) => {
+                rejected += 1;
+                let msg = e.to_string();
+                let lines = input.split('\n').count();
+                assert!(e.line >= 1 && e.line <= lines, "{msg}\nfor:\n{input}");
+                assert!(msg.starts_with(&format!("line {}: ", e.line)), "{msg}");
+                match &e.problem {
+                    LogProblem::NotANumber { field, .. } | LogProblem::OutOfRange { field, .. } => {
+                        assert!(columns.contains(field), "{msg}")
+                    }
+                    LogProblem::Header { expected, .. } => {
+                        assert_eq!(e.line, 1, "{msg}");
+                        assert_eq!(expected, &columns.join(","), "{msg}");
+                    }
+                    LogProblem::FieldCount { expected, .. } => {
+                        assert_eq!(*expected, columns.len(), "{msg}")
+                    }
+                    LogProblem::Index { .. } | LogProblem::Status { .. } => {}
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{n} mutated evaluation logs: {accepted} accepted ({torn} with a torn last line), {rejected} rejected"
+    );
+    assert!(
+        accepted > n / 20 && rejected > n / 4,
+        "the mutations must exercise both paths"
+    );
 }

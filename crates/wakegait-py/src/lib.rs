@@ -48,9 +48,10 @@ create_exception!(
 );
 
 fn to_py(f: Failure) -> PyErr {
-    match f {
-        Failure::Input(m) => CaseError::new_err(m),
-        Failure::Run(m) => SimulationError::new_err(m),
+    if f.is_input() {
+        CaseError::new_err(f.to_string())
+    } else {
+        SimulationError::new_err(f.to_string())
     }
 }
 

@@ -110,6 +110,7 @@ use crate::kinematics::{FourierSeries, Kinematics, Morphing, ShapeFunctions};
 use crate::linkage::LinkageParams;
 use crate::simulation::CaseParams;
 use crate::wake::WakeStructure;
+use crate::{NumericalError, ParamError};
 
 pub mod bat;
 mod cma_es_method;

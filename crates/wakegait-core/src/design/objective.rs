@@ -30,7 +30,7 @@ pub fn objective(
 ) -> Evaluation {
     let p = match space.apply(base, x) {
         Ok(p) => p,
-        Err(reason) => return Evaluation::Infeasible(reason),
+        Err(reason) => return Evaluation::Infeasible(reason.to_string()),
     };
     match wake_of(&p, steps_per_cycle) {
         Ok(w) => match wake_match(&w, target) {

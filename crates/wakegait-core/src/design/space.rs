@@ -280,17 +280,19 @@ impl DesignSpace {
         Ok(())
     }
 
-    /// The case with design `x` applied, or the reason why `x` is infeasible.
-    pub fn apply(&self, base: &CaseParams, x: &[f64]) -> Result<CaseParams, String> {
+    /// The case with design `x` applied, or why `x` is infeasible ([`ApplyError`]).
+    pub fn apply(&self, base: &CaseParams, x: &[f64]) -> Result<CaseParams, ApplyError> {
         if x.len() != self.dim() {
-            return Err(format!(
-                "design vector has {} values, the design space {}",
-                x.len(),
-                self.dim()
-            ));
+            return Err(ApplyError::Length {
+                values: x.len(),
+                dim: self.dim(),
+            });
         }
-        if let Some((b, v)) = self.bounds.iter().zip(x).find(|(_, v)| !v.is_finite()) {
-            return Err(format!("{} = {v} is not finite", b.variable.name()));
+        if let Some((b, &value)) = self.bounds.iter().zip(x).find(|(_, v)| !v.is_finite()) {
+            return Err(ApplyError::NotFinite {
+                variable: b.variable,
+                value,
+            });
         }
         let mut p = base.clone();
         let mut shape: HashMap<ShapeVariable, [Option<f64>; 3]> = HashMap::new();
@@ -299,11 +301,11 @@ impl DesignSpace {
             match b.variable {
                 DesignVariable::ProximalChord => match &mut p.wing.planform {
                     Planform::Armwing { proximal_chord, .. } => *proximal_chord = v,
-                    _ => return Err("proximal_chord needs an armwing planform".into()),
+                    _ => return Err(ApplyError::NeedsArmwing(b.variable)),
                 },
                 DesignVariable::DistalSweep => match &mut p.wing.planform {
                     Planform::Armwing { distal_sweep, .. } => *distal_sweep = v.to_radians(),
-                    _ => return Err("distal_sweep_deg needs an armwing planform".into()),
+                    _ => return Err(ApplyError::NeedsArmwing(b.variable)),
                 },
                 DesignVariable::Shape {
                     variable,
@@ -321,12 +323,8 @@ impl DesignSpace {
         }
         for morphing in [&mut p.gait.left, &mut p.gait.right] {
             for (&variable, &[mean, amplitude, phase]) in &shape {
-                let series = series_mut(morphing, variable).ok_or_else(|| {
-                    format!(
-                        "gait has no Fourier output function for {}",
-                        variable.name()
-                    )
-                })?;
+                let series =
+                    series_mut(morphing, variable).ok_or(ApplyError::NoFourierSeries(variable))?;
                 reshape(series, mean, amplitude, phase);
             }
             if let Some(scale) = linkage_scale {
@@ -336,17 +334,60 @@ impl DesignSpace {
                         let scaled = LinkageParams::default().scaled(scale);
                         scaled
                             .check_closes(360)
-                            .map_err(|e| format!("linkage_scale = {scale}: {e}"))?;
+                            .map_err(|source| ApplyError::LinkageOpen { scale, source })?;
                         *link = scaled;
                     }
-                    _ => return Err("linkage_scale needs the kinetic-sculpture gait".into()),
+                    _ => return Err(ApplyError::NeedsKineticSculpture),
                 }
             }
         }
-        let wing = Wing::new(p.wing).map_err(|e| e.to_string())?;
-        BladeElements::new(&wing, p.solver.elements).map_err(|e| e.to_string())?;
+        let wing = Wing::new(p.wing)?;
+        BladeElements::new(&wing, p.solver.elements)?;
         Ok(p)
     }
+}
+
+/// Why a design vector cannot be applied to a case: the design is infeasible
+/// ([`DesignSpace::apply`]; the objective logs the message as the `infeasible` reason).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ApplyError {
+    /// A design vector of the wrong length.
+    #[error("design vector has {values} values, the design space {dim}")]
+    Length {
+        /// Values given.
+        values: usize,
+        /// Variables of the design space.
+        dim: usize,
+    },
+    /// A NaN or infinite design value.
+    #[error("{} = {value} is not finite", variable.name())]
+    NotFinite {
+        /// The variable.
+        variable: DesignVariable,
+        /// The value given, in the variable's interface unit.
+        value: f64,
+    },
+    /// `proximal_chord` or `distal_sweep_deg` on a wing that is not an armwing.
+    #[error("{} needs an armwing planform", .0.name())]
+    NeedsArmwing(DesignVariable),
+    /// A shape variable the gait does not drive by a Fourier series.
+    #[error("gait has no Fourier output function for {}", .0.name())]
+    NoFourierSeries(ShapeVariable),
+    /// `linkage_scale` on a gait without the linkage.
+    #[error("linkage_scale needs the kinetic-sculpture gait")]
+    NeedsKineticSculpture,
+    /// A linkage scale whose linkage does not close over the cycle.
+    #[error("linkage_scale = {scale}: {source}")]
+    LinkageOpen {
+        /// The scale [-].
+        scale: f64,
+        /// Where the linkage opens.
+        source: NumericalError,
+    },
+    /// The resulting wing or its blade elements are out of range (e.g. a tip chord ≤ 0): the
+    /// parameter's case-file key, the value and the allowed range.
+    #[error(transparent)]
+    Param(#[from] ParamError),
 }
 
 /// The Fourier series driving `variable` in `morphing`, if any.
