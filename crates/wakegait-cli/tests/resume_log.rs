@@ -119,7 +119,11 @@ fn a_corrupt_resume_input_exits_2_and_writes_nothing() {
             replace(2, "1,0.1"),
             vec!["line 3", "2 fields, expected 9"],
         ),
-        ("evaluations.csv", field(1, 0, "-1"), vec!["line 2", "index"]),
+        (
+            "evaluations.csv",
+            field(1, 0, "-1"),
+            vec!["line 2", "index"],
+        ),
         (
             "design_input.json",
             "{\"fingerprint\": ".into(),
@@ -168,7 +172,11 @@ fn a_corrupt_resume_input_exits_2_and_writes_nothing() {
         stderr.contains("error: --resume:") && stderr.contains("line 3: proximal_chord"),
         "{stderr}"
     );
-    assert_eq!(snapshot(&out), before, "the binary changed the output folder");
+    assert_eq!(
+        snapshot(&out),
+        before,
+        "the binary changed the output folder"
+    );
 
     // The uncorrupted log resumes: nothing new to evaluate, the same best design.
     let again = dir.join("resumed");
@@ -178,8 +186,7 @@ fn a_corrupt_resume_input_exits_2_and_writes_nothing() {
     }
     let best = |d: &Path| {
         let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("design.json")).unwrap())
-                .unwrap();
+            serde_json::from_str(&std::fs::read_to_string(d.join("design.json")).unwrap()).unwrap();
         (v["best"].clone(), v["new_evaluations"].clone())
     };
     assert_eq!(best(&again).0, best(&good).0);
