@@ -326,6 +326,22 @@ fn mutated_case_files_and_design_sections_never_panic() {
     );
 }
 
+/// Edge values for CSV fields: empty, non-finite, out of range, not a number, a separator.
+const EDGE_FIELDS: [&str; 12] = [
+    "",
+    "nan",
+    "inf",
+    "-inf",
+    "1e400",
+    "-0",
+    "x",
+    "1.5",
+    "-3",
+    "999999999999",
+    ",",
+    "0",
+];
+
 /// A small `wake_points.csv` as the program writes it.
 fn seed_wake_points() -> String {
     let mut s = String::from("row,col,x,y,z,gamma\n");
@@ -353,20 +369,7 @@ fn mutated_design_targets_never_panic() {
     assert!(parse_wake_points(&seed, "seed").is_ok());
     let n = inputs();
     let mut rng = Rng(0x007A_26E7);
-    let fields = [
-        "",
-        "nan",
-        "inf",
-        "-inf",
-        "1e400",
-        "-0",
-        "x",
-        "1.5",
-        "-3",
-        "999999999999",
-        ",",
-        "0",
-    ];
+    let fields = EDGE_FIELDS;
     let (mut accepted, mut rejected) = (0usize, 0usize);
     for k in 0..n {
         let input = if rng.below(2) == 0 {
@@ -470,27 +473,21 @@ fn mutated_resume_logs_never_panic() {
             .map(String::from),
         )
         .collect();
-    let fields = [
-        "",
-        "nan",
-        "NaN",
-        "inf",
-        "-inf",
-        "1e400",
-        "-0",
-        "x",
-        "1.5",
-        "-3",
-        "18446744073709551616",
-        "\"",
-        "\"a,b\"",
-        "ok",
-        "failed",
-        "infeasible",
-        ",",
-        "0",
-        "1e-320",
-    ];
+    // The CSV edge values, plus what only the log's columns can get wrong: an index past
+    // u64, quotes, status words, a subnormal.
+    let fields: Vec<&str> = EDGE_FIELDS
+        .into_iter()
+        .chain([
+            "NaN",
+            "18446744073709551616",
+            "\"",
+            "\"a,b\"",
+            "ok",
+            "failed",
+            "infeasible",
+            "1e-320",
+        ])
+        .collect();
     let n = inputs();
     let mut rng = Rng(0x2E5_0BE5);
     let (mut accepted, mut rejected, mut torn) = (0usize, 0usize, 0usize);

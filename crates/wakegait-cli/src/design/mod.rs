@@ -156,13 +156,7 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
         "method": cfg.search.method.name(),
         "max_evaluations": cfg.search.max_evaluations,
     });
-    write_atomic(
-        &input_path,
-        serde_json::to_string_pretty(&input_json)
-            .unwrap_or_default()
-            .as_bytes(),
-    )
-    .map_err(Failure::write(&input_path))?;
+    write_json(&input_path, &input_json)?;
 
     // 4. Search.
     let total = match &cfg.search.method {
@@ -239,14 +233,7 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
         bat.as_ref(),
         [started.elapsed().as_secs_f64(), search_time, target_time],
     );
-    let p = out.join("design.json");
-    write_atomic(
-        &p,
-        serde_json::to_string_pretty(&summary)
-            .unwrap_or_default()
-            .as_bytes(),
-    )
-    .map_err(Failure::write(&p))?;
+    write_json(&out.join("design.json"), &summary)?;
     let best_text = names
         .iter()
         .zip(&best.x)
@@ -264,6 +251,12 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
         out.display()
     );
     Ok(())
+}
+
+/// Writes `value` as pretty-printed JSON, atomically.
+fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), Failure> {
+    let text = serde_json::to_string_pretty(value).map_err(Failure::step("JSON"))?;
+    write_atomic(path, text.as_bytes()).map_err(Failure::write(path))
 }
 
 /// The case as the design evaluates it: no snapshots, no added mass (it changes the loads, not
