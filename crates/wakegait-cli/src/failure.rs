@@ -42,7 +42,7 @@ pub enum Failure {
     /// A file or folder could not be written or created.
     #[error("cannot {action} {}: {source}", path.display())]
     Io {
-        /// `"write"` or `"create"`.
+        /// `"write"`, `"create"` or `"append to"`.
         action: &'static str,
         /// The file or folder.
         path: PathBuf,
