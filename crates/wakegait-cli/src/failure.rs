@@ -13,6 +13,7 @@ use wakegait_core::simulation::SimError;
 use wakegait_io::config::ConfigError;
 use wakegait_plot::PlotError;
 
+use crate::design::DesignInputError;
 use crate::design::resume::ResumeError;
 
 /// A boxed error from a library step (field, iso-surface, VTK or glTF encoding, metrics).
@@ -37,6 +38,9 @@ pub enum Failure {
     /// An unusable `--resume` log or fingerprint file.
     #[error(transparent)]
     Resume(#[from] ResumeError),
+    /// An unusable design case or target.
+    #[error(transparent)]
+    DesignInput(#[from] DesignInputError),
 
     // ---- Failures while running: exit code 1. ----
     /// A file or folder could not be written or created.
@@ -111,7 +115,12 @@ impl Failure {
     pub fn is_input(&self) -> bool {
         matches!(
             self,
-            Self::Input(_) | Self::Config(_) | Self::Design(_) | Self::Param(_) | Self::Resume(_)
+            Self::Input(_)
+                | Self::Config(_)
+                | Self::Design(_)
+                | Self::Param(_)
+                | Self::Resume(_)
+                | Self::DesignInput(_)
         )
     }
 

@@ -47,43 +47,34 @@ use wakegait_core::design::{
     self, BatReference, ColumnSpacing, Evaluation, Method, Observer, Record, ScaledBat,
 };
 use wakegait_core::simulation::CaseParams;
-use wakegait_core::wake::{WakeMode, WakeStructure};
+use wakegait_core::wake::WakeStructure;
 use wakegait_io::atomic::{append_line_durable, write_atomic};
 use wakegait_io::config::{self, Case};
-use wakegait_io::design_config::{self, TargetSpec};
+use wakegait_io::design_config;
 use wakegait_io::evaluations::{ParsedLog, log_header, log_text, record_line};
 use wakegait_io::results::wake_points_csv;
 
 use crate::Failure;
 
+pub mod input;
 mod report;
 pub mod resume;
 
+pub use input::{DesignInputError, TargetInput, target_input};
+
 const LOG: &str = "evaluations.csv";
 const INPUT: &str = "design_input.json";
-
-/// What the target is made from, after validation.
-pub enum TargetInput {
-    Points(WakeStructure, ColumnSpacing),
-    Case(Box<Case>),
-    Bat,
-}
 
 pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure> {
     let started = Instant::now();
     // 1. Validation.
     let cases = config::load_cases(case_path)?;
     if cases.len() != 1 {
-        return Err(Failure::Input(format!(
-            "{}: {} cases ({}): a design case file holds one case",
-            case_path.display(),
-            cases.len(),
-            cases
-                .iter()
-                .map(|c| c.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
+        return Err(DesignInputError::CaseCount {
+            path: case_path.to_path_buf(),
+            names: cases.iter().map(|c| c.name.clone()).collect(),
+        }
+        .into());
     }
     let case = &cases[0];
     let base_dir = case_path
@@ -93,10 +84,11 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
     let cfg = design_config::parse_design(case, base_dir)?;
     let spc = case.steps_per_cycle;
     if case.params.solver.steps < spc {
-        return Err(Failure::Input(format!(
-            "solver: {} steps with {spc} steps per cycle: allowed at least one full gait cycle (the wake structure is the last cycle)",
-            case.params.solver.steps
-        )));
+        return Err(DesignInputError::TooFewSteps {
+            steps: case.params.solver.steps,
+            steps_per_cycle: spc,
+        }
+        .into());
     }
     let columns = case.params.solver.elements + 1;
     let base = design_base(case);
@@ -266,56 +258,6 @@ pub fn design_base(case: &Case) -> CaseParams {
     base.snapshot_steps.clear();
     base.aero.added_mass = false;
     base
-}
-
-/// Reads and checks what the target is made from (the file, or the other case file).
-pub fn target_input(target: &TargetSpec) -> Result<TargetInput, Failure> {
-    Ok(match target {
-        TargetSpec::File { path, spacing } => {
-            TargetInput::Points(design_config::read_wake_points(path)?, *spacing)
-        }
-        TargetSpec::Case { path, name } => {
-            let mut cs = config::load_cases(path).map_err(|e| {
-                Failure::Input(format!(
-                    "design.target = {{ case = \"{}\" }}: {e}",
-                    path.display()
-                ))
-            })?;
-            let picked = match name {
-                Some(n) => cs.iter().position(|c| &c.name == n).ok_or_else(|| {
-                    Failure::Input(format!(
-                        "design.target.name = \"{n}\": allowed one of the cases of {}: {}",
-                        path.display(),
-                        cs.iter()
-                            .map(|c| c.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ))
-                })?,
-                None if cs.len() == 1 => 0,
-                None => {
-                    return Err(Failure::Input(format!(
-                        "design.target: {} has {} cases: add name = \"…\" (one of {})",
-                        path.display(),
-                        cs.len(),
-                        cs.iter()
-                            .map(|c| c.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )));
-                }
-            };
-            let t = cs.swap_remove(picked);
-            if t.params.wake.mode == WakeMode::Off || t.params.solver.steps < t.steps_per_cycle {
-                return Err(Failure::Input(format!(
-                    "design.target case \"{}\": needs a wake (wake.mode \"free\" or \"prescribed\") and at least one full cycle",
-                    t.name
-                )));
-            }
-            TargetInput::Case(Box::new(t))
-        }
-        TargetSpec::BatReference => TargetInput::Bat,
-    })
 }
 
 /// The core's design objective and wake structure (one definition: [`fn@wakegait_core::design::objective`]).
