@@ -41,6 +41,22 @@ pub enum Failure {
     /// An unusable design case or target.
     #[error(transparent)]
     DesignInput(#[from] DesignInputError),
+    /// An input file or folder that cannot be read (e.g. a run folder given to the viewer).
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        /// The file or folder.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// An input file that cannot be parsed (a VTK, `.pvd` or JSON file of a run folder).
+    #[error("{}: {source}", path.display())]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// The parser's error.
+        source: BoxedError,
+    },
 
     // ---- Failures while running: exit code 1. ----
     /// A file or folder could not be written or created.
@@ -121,6 +137,8 @@ impl Failure {
                 | Self::Param(_)
                 | Self::Resume(_)
                 | Self::DesignInput(_)
+                | Self::Read { .. }
+                | Self::Unreadable { .. }
         )
     }
 
@@ -130,6 +148,25 @@ impl Failure {
             action: "write",
             path: path.to_path_buf(),
             source,
+        }
+    }
+
+    /// `map_err` adapter: the input `path` could not be read (exit code 2).
+    pub fn read(path: &Path) -> impl Fn(std::io::Error) -> Failure + '_ {
+        move |source| Failure::Read {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    /// `map_err` adapter: the input file `path` could not be parsed (exit code 2).
+    pub fn unreadable<E>(path: &Path) -> impl FnOnce(E) -> Failure + '_
+    where
+        E: std::error::Error + Send + Sync + 'static,
+    {
+        move |source| Failure::Unreadable {
+            path: path.to_path_buf(),
+            source: Box::new(source),
         }
     }
 

@@ -64,12 +64,11 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Failure + '_ {
 }
 
 fn read(path: &Path) -> Result<String, Failure> {
-    std::fs::read_to_string(path)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))
+    std::fs::read_to_string(path).map_err(Failure::read(path))
 }
 
 fn polydata(path: &Path) -> Result<PolyData, Failure> {
-    read_polydata(&read(path)?).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+    read_polydata(&read(path)?).map_err(Failure::unreadable(path))
 }
 
 fn cell_array<'a>(p: &'a PolyData, name: &str) -> Option<&'a [f64]> {
@@ -168,8 +167,7 @@ fn case_data(case_dir: &Path, name: &str) -> Result<Option<CaseData>, Failure> {
     if !wing_pvd.exists() {
         return Ok(None);
     }
-    let pvd =
-        |p: &Path| read_pvd(&read(p)?).map_err(|e| Failure::Input(format!("{}: {e}", p.display())));
+    let pvd = |p: &Path| read_pvd(&read(p)?).map_err(Failure::unreadable(p));
     let wing_entries = pvd(&wing_pvd)?;
     let wake_pvd = wake_dir.join("wake.pvd");
     let wake_entries = if wake_pvd.exists() {
@@ -179,8 +177,7 @@ fn case_data(case_dir: &Path, name: &str) -> Result<Option<CaseData>, Failure> {
     };
     // Iso-surface files by step.
     let mut iso: Vec<(usize, String)> = Vec::new();
-    let listing = std::fs::read_dir(&wake_dir)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", wake_dir.display())))?;
+    let listing = std::fs::read_dir(&wake_dir).map_err(Failure::read(&wake_dir))?;
     for entry in listing.flatten() {
         let f = entry.file_name().to_string_lossy().to_string();
         for (tag, _, _) in ISO {
@@ -298,8 +295,8 @@ fn case_data(case_dir: &Path, name: &str) -> Result<Option<CaseData>, Failure> {
 /// Writes `DIR/viewer/` for the run folder `dir`.
 pub fn write_viewer(dir: &Path) -> Result<ViewerSummary, Failure> {
     let summary_path = dir.join("summary.json");
-    let summary: Value = serde_json::from_str(&read(&summary_path)?)
-        .map_err(|e| Failure::Input(format!("{}: {e}", summary_path.display())))?;
+    let summary: Value =
+        serde_json::from_str(&read(&summary_path)?).map_err(Failure::unreadable(&summary_path))?;
     let names: Vec<String> = summary["cases"]
         .as_array()
         .map(|a| {

@@ -33,7 +33,8 @@
 //! replaced.
 //!
 //! Layout: this file holds the pipeline (validation, target, search with its progress bar and
-//! the log observer); [`resume`] reads the log back and checks the fingerprint (the log's
+//! the log observer); [`input`] checks the design case and the target's input; [`resume`]
+//! reads the log back and checks the fingerprint (the log's
 //! format and parser are [`wakegait_io::evaluations`], a library function the fuzz tests
 //! drive); `report` writes `design.json` and the figures.
 
