@@ -23,7 +23,8 @@ pub(super) fn validate_wake(
     let radius = check_range(
         ctx,
         "wake.core_radius",
-        wk.core_radius.unwrap_or(d.core.radius().unwrap_or(f64::NAN)),
+        wk.core_radius
+            .unwrap_or(d.core.radius().unwrap_or(f64::NAN)),
         0.0,
         span,
         true,
