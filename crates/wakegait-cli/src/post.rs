@@ -155,12 +155,7 @@ fn wing_mesh(ws: &WingState, gamma: &[f64]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Ve
     let m = ws.edge_leading.len();
     let mut v: Vec<[f64; 3]> = ws.edge_leading.iter().map(arr).collect();
     v.extend(ws.edge_trailing.iter().map(arr));
-    let mut tris = vec![];
-    for i in 0..m - 1 {
-        let (a, b, c, d) = (i as u32, (i + 1) as u32, (m + i + 1) as u32, (m + i) as u32);
-        tris.push([a, b, c]);
-        tris.push([a, c, d]);
-    }
+    let tris = ws.element_quads().flat_map(split_quad).collect();
     let node: Vec<f64> = (0..m)
         .map(|j| {
             let l = if j > 0 { gamma[j - 1] } else { 0.0 };
@@ -176,22 +171,15 @@ fn wing_mesh(ws: &WingState, gamma: &[f64]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Ve
 
 /// The wake sheet as triangles with the ring circulation per vertex (mean of adjacent rings).
 fn wake_mesh(w: &Wake) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<f64>) {
-    let c = w.columns;
     let v: Vec<[f64; 3]> = w.points.iter().map(arr).collect();
     let mut tris = vec![];
     let mut acc = vec![0.0; v.len()];
     let mut cnt = vec![0.0; v.len()];
-    for r in 1..w.rows() {
-        for i in 0..c - 1 {
-            let (a, b) = ((r - 1) * c + i, r * c + i);
-            let idx = [a, a + 1, b + 1, b];
-            tris.push([idx[0] as u32, idx[1] as u32, idx[2] as u32]);
-            tris.push([idx[0] as u32, idx[2] as u32, idx[3] as u32]);
-            let g = w.row_circulation(r)[i];
-            for k in idx {
-                acc[k] += g;
-                cnt[k] += 1.0;
-            }
+    for (q, g) in w.ring_quads() {
+        tris.extend(split_quad(q));
+        for k in q {
+            acc[k] += g;
+            cnt[k] += 1.0;
         }
     }
     let vals = acc
@@ -200,6 +188,12 @@ fn wake_mesh(w: &Wake) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<f64>) {
         .map(|(a, n)| if *n > 0.0 { a / n } else { 0.0 })
         .collect();
     (v, tris, vals)
+}
+
+/// A quad (a, b, c, d) as the triangles (a, b, c) and (a, c, d).
+fn split_quad(q: [usize; 4]) -> [[u32; 3]; 2] {
+    let [a, b, c, d] = q.map(|k| k as u32);
+    [[a, b, c], [a, c, d]]
 }
 
 fn symmetric_range(v: &[f64]) -> f64 {

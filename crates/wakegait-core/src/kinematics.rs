@@ -539,6 +539,16 @@ pub struct WingState {
     pub edge_trailing: Vec<V3>,
 }
 
+impl WingState {
+    /// The wing's surface as one quad per element over the points [leading edges…, trailing
+    /// edges…] (2(n + 1) points): element i is (i, i + 1, m + i + 1, m + i), m = n + 1, i.e.
+    /// leading edge → trailing edge. The one mesh convention of the wing for every output.
+    pub fn element_quads(&self) -> impl Iterator<Item = [usize; 4]> {
+        let m = self.edge_leading.len();
+        (0..m.saturating_sub(1)).map(move |i| [i, i + 1, m + i + 1, m + i])
+    }
+}
+
 /// Rotation about x by `a` and its derivative with respect to `a`.
 fn rot_x(a: f64) -> (Matrix3<f64>, Matrix3<f64>) {
     let (s, c) = a.sin_cos();

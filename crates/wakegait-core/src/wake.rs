@@ -586,6 +586,19 @@ impl Wake {
         out
     }
 
+    /// The wake's rings as quads over [`Wake::points`]: strip k (1 ≤ k < rows, oldest first),
+    /// element i has the points (row k − 1: i, i + 1; row k: i + 1, i) and the circulation
+    /// [`Wake::ring_gamma`]. The one mesh convention of the wake for every output.
+    pub fn ring_quads(&self) -> impl Iterator<Item = ([usize; 4], f64)> + '_ {
+        let c = self.columns;
+        (1..self.rows()).flat_map(move |k| {
+            (0..c.saturating_sub(1)).map(move |i| {
+                let (a, b) = ((k - 1) * c + i, k * c + i);
+                ([a, a + 1, b + 1, b], self.ring_gamma(k, i))
+            })
+        })
+    }
+
     /// Index of the first row shed at or after `step` (rows are oldest first).
     pub fn first_row_shed_at_or_after(&self, step: usize) -> usize {
         self.shed_step.partition_point(|&s| s < step)

@@ -154,11 +154,11 @@ pub fn wing_polydata(
     ws: &wakegait_core::kinematics::WingState,
     gamma: &[f64],
 ) -> crate::vtk::PolyData {
-    let m = ws.edge_leading.len();
     let mut points: Vec<[f64; 3]> = ws.edge_leading.iter().map(|p| [p.x, p.y, p.z]).collect();
     points.extend(ws.edge_trailing.iter().map(|p| [p.x, p.y, p.z]));
-    let polys = (0..m.saturating_sub(1))
-        .map(|i| vec![i as u32, (i + 1) as u32, (m + i + 1) as u32, (m + i) as u32])
+    let polys = ws
+        .element_quads()
+        .map(|q| q.iter().map(|&k| k as u32).collect())
         .collect();
     crate::vtk::PolyData {
         points,
@@ -169,23 +169,18 @@ pub fn wing_polydata(
     }
 }
 
-/// The wake lattice at one snapshot: quads between consecutive rows with the ring circulation
-/// as cell data and the induced velocity of every point as point data.
+/// The wake lattice at one snapshot: its rings ([`wakegait_core::wake::Wake::ring_quads`]) with
+/// the ring circulation as cell data and the induced velocity of every point as point data.
 pub fn wake_polydata(
     wake: &wakegait_core::wake::Wake,
     velocity: &[wakegait_core::kinematics::V3],
 ) -> crate::vtk::PolyData {
     let c = wake.columns;
     let points = wake.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let mut polys = Vec::new();
-    let mut gamma = Vec::new();
-    for r in 1..wake.rows() {
-        for i in 0..c - 1 {
-            let (a, b) = ((r - 1) * c + i, r * c + i);
-            polys.push(vec![b as u32, (b + 1) as u32, (a + 1) as u32, a as u32]);
-            gamma.push(wake.row_circulation(r)[i]);
-        }
-    }
+    let (polys, gamma) = wake
+        .ring_quads()
+        .map(|(q, g)| (q.iter().map(|&k| k as u32).collect::<Vec<u32>>(), g))
+        .unzip();
     let mut point_data = vec![];
     if velocity.len() == wake.points.len() {
         let v: Vec<[f64; 3]> = velocity.iter().map(|u| [u.x, u.y, u.z]).collect();
