@@ -1073,3 +1073,50 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod pins {
+    //! Bit pin of the f64 portable fallback (not reachable through a public function on an
+    //! AVX-512 machine): FNV-1a over the output bits on `kernel_throughput_case(203, 515, 29)`,
+    //! generated on the code before the f64/f32 driver merge (issue 13). A pin, not physics.
+    use super::*;
+
+    #[test]
+    fn f64_scalar_fallback_is_bitwise_pinned() {
+        let (segs, pts) = kernel_throughput_case(203, 515, 29);
+        let mut got = Vec::new();
+        for core in [
+            CoreModel::None,
+            CoreModel::LambOseen { radius: 0.01 },
+            CoreModel::LambOseen { radius: 10.0 },
+            CoreModel::Vatistas { radius: 0.02 },
+        ] {
+            let prep = Prepared::new(&segs, core, false);
+            let all = [0..prep.len()];
+            let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+            for first in (0..pts.len()).step_by(LANES) {
+                let n = LANES.min(pts.len() - first);
+                let p = gather_lanes(&pts, first, n);
+                let mut acc = [[0.0; LANES]; 3];
+                accumulate_generic::<Scalar8>(prep.model, &prep.coef, &all, &p, &mut acc);
+                for l in 0..n {
+                    for c in acc {
+                        for b in c[l].to_bits().to_le_bytes() {
+                            h ^= u64::from(b);
+                            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+                        }
+                    }
+                }
+            }
+            got.push(h);
+        }
+        // Pins (pre-refactor output), in the order of the models above.
+        let pins: [u64; 4] = [
+            0x7927_991d_b190_577f,
+            0x2e23_2b2b_c1e5_aebc,
+            0x5196_719e_6265_6fe5,
+            0xb10c_374f_b1c1_145d,
+        ];
+        assert_eq!(got, pins, "f64 scalar fallback output bits changed");
+    }
+}
