@@ -9,10 +9,12 @@
 
 use std::time::Instant;
 
-use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity, kernel_throughput_case};
-use wakegait_core::biot_savart_f32::induced_velocity_f32;
+use wakegait_core::biot_savart::{
+    CoreModel, Points, Precision, Segments, SumOptions, induced_velocity_with,
+};
+use wakegait_core::fixtures::kernel_throughput_case;
 use wakegait_core::simulation::simulate;
-use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
+use wakegait_core::treecode::{Summation, TreecodeParams, wake_sheet_case};
 use wakegait_io::config;
 
 use crate::Failure;
@@ -26,6 +28,23 @@ fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
             t.elapsed().as_secs_f64()
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The summation entry point with `summation` and `precision` (what every caller uses).
+fn sum(
+    segs: &Segments,
+    pts: &Points,
+    core: CoreModel,
+    summation: Summation,
+    precision: Precision,
+    out: &mut [[f64; 3]],
+) {
+    let opts = SumOptions {
+        core,
+        summation,
+        precision,
+    };
+    induced_velocity_with(segs, pts, &opts, out);
 }
 
 fn case_from(text: &str) -> Result<config::Case, Failure> {
@@ -84,11 +103,11 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         .num_threads(1)
         .build()
         .map_err(|e| Failure::Run(e.to_string()))?;
-    let t1 = one.install(|| best_of(reps, || induced_velocity(&segs, &pts, core, &mut out)));
-    let tn = best_of(reps, || induced_velocity(&segs, &pts, core, &mut out));
-    let t1_f32 =
-        one.install(|| best_of(reps, || induced_velocity_f32(&segs, &pts, core, &mut out)));
-    let tn_f32 = best_of(reps, || induced_velocity_f32(&segs, &pts, core, &mut out));
+    let mut direct = |precision| sum(&segs, &pts, core, Summation::Direct, precision, &mut out);
+    let t1 = one.install(|| best_of(reps, || direct(Precision::F64)));
+    let tn = best_of(reps, || direct(Precision::F64));
+    let t1_f32 = one.install(|| best_of(reps, || direct(Precision::F32)));
+    let tn_f32 = best_of(reps, || direct(Precision::F32));
     let inter = (nt * ns) as f64;
     row(
         "Biot–Savart kernel, Lamb–Oseen, f64, 1 thread",
@@ -126,11 +145,12 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         let mut direct = vec![[0.0; 3]; targets.len()];
         let mut tree = vec![[0.0; 3]; targets.len()];
         let td = best_of(if rows >= 400 { 1 } else { reps }, || {
-            induced_velocity(&segs, &targets, core, &mut direct)
+            let s = Summation::Direct;
+            sum(&segs, &targets, core, s, Precision::F64, &mut direct)
         });
-        let params = TreecodeParams::default();
+        let s = Summation::Treecode(TreecodeParams::default());
         let tt = best_of(reps, || {
-            induced_velocity_treecode(&segs, &targets, core, &params, &mut tree);
+            sum(&segs, &targets, core, s, Precision::F64, &mut tree)
         });
         let umax = direct
             .iter()

@@ -10,12 +10,13 @@
 
 use std::path::Path;
 
-use wakegait_core::biot_savart::{CoreModel, Points, Segments};
+use wakegait_core::biot_savart::{
+    CoreModel, Points, Precision, Segments, SumOptions, induced_velocity_with,
+};
 use wakegait_core::field::{Grid, GridResolution, velocity_at_with, vorticity_on_grid_above};
 use wakegait_core::isosurface::{TriMesh, marching_cubes};
 use wakegait_core::kinematics::{V3, WingState};
 use wakegait_core::simulation::{SimulationResult, Snapshot};
-use wakegait_core::treecode::induced_velocity_summed;
 use wakegait_core::wake::Wake;
 use wakegait_io::atomic::write_atomic;
 use wakegait_io::config::Case;
@@ -391,11 +392,13 @@ pub fn post_process(
                 pts.push(plane.point(0, j, k));
             }
         }
-        let core = case.params.wake.core;
-        let summation = case.params.wake.summation;
-        let u = velocity_at_with(&pts, |p, o| {
-            induced_velocity_summed(&segs, p, core, &summation, o)
-        });
+        // f64 sums (a figure, not the hot loop), with the case's summation.
+        let opts = SumOptions {
+            core: case.params.wake.core,
+            summation: case.params.wake.summation,
+            precision: Precision::F64,
+        };
+        let u = velocity_at_with(&pts, |p, o| induced_velocity_with(&segs, p, &opts, o));
         let arrows = (0..pts.len())
             .map(|k| ([pts.y[k], pts.z[k]], [u[k][1], u[k][2]]))
             .collect();

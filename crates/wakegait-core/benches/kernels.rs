@@ -11,8 +11,8 @@
 use std::time::Instant;
 use wakegait_core::biot_savart::{
     CoreModel, Points, Segments, induced_velocity, induced_velocity_serial, kernel_isa,
-    kernel_throughput_case,
 };
+use wakegait_core::fixtures::kernel_throughput_case;
 use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
 
 /// Best wall time of `reps` runs of `f` [s].

@@ -61,7 +61,7 @@
 //!
 //! Units: positions \[m\], circulation [m²/s], velocity [m/s], vorticity [1/s], σ \[m\].
 
-use crate::biot_savart::{CoreModel, Points, Segments, induced_velocity};
+use crate::biot_savart::{CoreModel, Points, Segments, SumOptions, induced_velocity_with};
 use crate::error::ParamError;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -473,12 +473,14 @@ where
 
 /// Regularized Biot–Savart velocity of all segments at every point [m/s] (direct sum).
 pub fn velocity_at(segments: &Segments, points: &Points, core: CoreModel) -> Vec<[f64; 3]> {
-    velocity_at_with(points, |p, o| induced_velocity(segments, p, core, o))
+    let opts = SumOptions::direct_f64(core);
+    velocity_at_with(points, |p, o| induced_velocity_with(segments, p, &opts, o))
 }
 
 /// Regularized Biot–Savart velocity of all segments at every grid point [m/s] (direct sum).
 pub fn velocity_on_grid(segments: &Segments, grid: &Grid, core: CoreModel) -> Vec<[f64; 3]> {
-    velocity_on_grid_with(grid, |p, o| induced_velocity(segments, p, core, o))
+    let opts = SumOptions::direct_f64(core);
+    velocity_on_grid_with(grid, |p, o| induced_velocity_with(segments, p, &opts, o))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -9,8 +9,7 @@
 //! | [`kinematics`] | shape variables, output functions, point poses and velocities (§2, §4) |
 //! | [`aero`] | unsteady lifting line with Wagner's function in state space (§5) |
 //! | [`integrator`] | Rosenbrock-W time stepping of the lifting-line state (§5) |
-//! | [`biot_savart`] | straight-segment vortex kernels (§6) |
-//! | [`biot_savart_f32`] | single-precision direct kernel for free-wake sums (§6) |
+//! | [`biot_savart`] | straight-segment vortex kernels, f64 and f32, and the one summation entry point (§6) |
 //! | [`treecode`] | fast summation of the kernels (§6) |
 //! | [`wake`] | vortex-ring lattice, shedding and wake motion (§6) |
 //! | [`simulation`] | time marching of wing + wake over gait cycles |
@@ -26,7 +25,6 @@
 
 pub mod aero;
 pub mod biot_savart;
-pub mod biot_savart_f32;
 pub mod design;
 pub mod dynamics;
 pub mod error;
@@ -43,5 +41,11 @@ pub mod treecode;
 pub mod trim;
 pub mod wake;
 pub mod wake_step;
+
+/// Test and benchmark geometry (feature `bench-fixtures`; not public API).
+#[cfg(any(test, feature = "bench-fixtures"))]
+#[doc(hidden)]
+pub mod fixtures;
+mod rng;
 
 pub use error::{NumericalError, ParamError};

@@ -64,10 +64,11 @@
 //! The wake does not feed back into the loads (DESIGN.md §6: the ULLT downwash is the Fourier
 //! formula of §5).
 
-use crate::biot_savart::{CoreModel, Points, Segments};
-use crate::biot_savart_f32::induced_velocity_f32;
+use crate::biot_savart::{CoreModel, Points, Segments, SumOptions, induced_velocity_with};
 use crate::kinematics::V3;
-use crate::treecode::{Summation, induced_velocity_summed};
+use crate::treecode::Summation;
+
+pub use crate::biot_savart::{F32_AUTO_THRESHOLD_FACTOR, Precision};
 
 /// How the wake moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -105,24 +106,6 @@ pub enum Symmetry {
     /// Always evaluate every wake point.
     Off,
 }
-
-/// Arithmetic of the free wake's direct Biot–Savart sums.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Precision {
-    /// f64 kernel ([`crate::biot_savart`]).
-    F64,
-    /// f32 kernel ([`crate::biot_savart_f32`], ≈ 2.5× the throughput, errors ≈ 1e-6 of the
-    /// largest velocity) for direct sums; treecode sums stay f64 (default: these errors are
-    /// far below the wake's discretization error).
-    #[default]
-    F32,
-}
-
-/// With [`Precision::F32`], [`Summation::Auto`] switches to the (f64) treecode only above this
-/// many times its threshold: the f32 direct sum is ≈ 2.5× faster than the f64 one, and the
-/// treecode gains that much over f64 direct summation only near 1e9 interactions (`wakegait
-/// bench`: 1.7× at 2.6e8, 2.6–2.9× at 1.05e9 on a wake sheet).
-pub const F32_AUTO_THRESHOLD_FACTOR: f64 = 100.0;
 
 /// Viscous core growth (DESIGN.md §6; Bhagwat & Leishman 2002, *J. Am. Helicopter Soc.* 47,
 /// 157): a segment of age τ has the core radius σ² = σ0² + 4 δ ν τ, σ0 the radius of the
@@ -554,16 +537,12 @@ impl Wake {
             }
         }
         let mut out = vec![[0.0; 3]; targets.len()];
-        let direct_f32 = params.precision == Precision::F32
-            && params
-                .summation
-                .tree_for(segments.len(), targets.len(), F32_AUTO_THRESHOLD_FACTOR)
-                .is_none();
-        if direct_f32 {
-            induced_velocity_f32(segments, &targets, params.core, &mut out);
-        } else {
-            induced_velocity_summed(segments, &targets, params.core, &params.summation, &mut out);
-        }
+        let opts = SumOptions {
+            core: params.core,
+            summation: params.summation,
+            precision: params.precision,
+        };
+        induced_velocity_with(segments, &targets, &opts, &mut out);
         if !mirror {
             return out.into_iter().map(|u| V3::new(u[0], u[1], u[2])).collect();
         }

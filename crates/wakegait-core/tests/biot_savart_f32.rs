@@ -23,12 +23,11 @@
 
 use std::time::Instant;
 use wakegait_core::biot_savart::{
-    CoreModel, Points, Segments, SplitMix64, induced_velocity, induced_velocity_serial,
-    kernel_throughput_case, segment_velocity,
+    CoreModel, Points, Segments, induced_velocity, induced_velocity_f32,
+    induced_velocity_f32_scalar, induced_velocity_f32_serial, induced_velocity_serial,
+    segment_velocity,
 };
-use wakegait_core::biot_savart_f32::{
-    induced_velocity_f32, induced_velocity_f32_scalar, induced_velocity_f32_serial,
-};
+use wakegait_core::fixtures::{SplitMix64, kernel_throughput_case};
 use wakegait_core::treecode::wake_sheet_case;
 
 /// f32 unit roundoff 2⁻²⁴.

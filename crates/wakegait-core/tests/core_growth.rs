@@ -2,8 +2,8 @@
 
 mod common;
 
-use wakegait_core::biot_savart::{CoreModel, Points, SplitMix64, induced_velocity};
-use wakegait_core::biot_savart_f32::induced_velocity_f32;
+use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity, induced_velocity_f32};
+use wakegait_core::fixtures::SplitMix64;
 use wakegait_core::geometry::Planform;
 use wakegait_core::kinematics::{FourierSeries, Morphing};
 use wakegait_core::simulation::simulate;

@@ -20,12 +20,10 @@
 //! Hash: FNV-1a (64 bit) over the `to_bits()` of every output component in order.
 
 use wakegait_core::biot_savart::{
-    CoreModel, Points, Segments, induced_velocity, induced_velocity_serial, kernel_isa,
-    kernel_throughput_case,
+    CoreModel, Points, Segments, induced_velocity, induced_velocity_f32,
+    induced_velocity_f32_scalar, induced_velocity_f32_serial, induced_velocity_serial, kernel_isa,
 };
-use wakegait_core::biot_savart_f32::{
-    induced_velocity_f32, induced_velocity_f32_scalar, induced_velocity_f32_serial,
-};
+use wakegait_core::fixtures::kernel_throughput_case;
 
 fn fnv1a(out: &[[f64; 3]]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;

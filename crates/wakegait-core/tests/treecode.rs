@@ -8,12 +8,29 @@
 //! 1e-4 and 1e-6; plus thread-count determinism, the summation modes and degenerate inputs.
 
 use wakegait_core::biot_savart::{
-    CoreModel, Points, Segments, induced_velocity, kernel_throughput_case,
+    CoreModel, Points, Precision, Segments, SumOptions, induced_velocity, induced_velocity_with,
 };
+use wakegait_core::fixtures::kernel_throughput_case;
 use wakegait_core::treecode::{
-    MAX_ORDER, Summation, TreecodeParams, TreecodeStats, induced_velocity_summed,
-    induced_velocity_treecode, wake_sheet_case,
+    MAX_ORDER, Summation, TreecodeParams, TreecodeStats, induced_velocity_treecode, wake_sheet_case,
 };
+
+/// The summation entry point with f64 direct sums (what `treecode::induced_velocity_summed`
+/// did before issue 13 moved the choice into `biot_savart::induced_velocity_with`).
+fn induced_velocity_summed(
+    segs: &Segments,
+    pts: &Points,
+    core: CoreModel,
+    summation: &Summation,
+    out: &mut [[f64; 3]],
+) {
+    let opts = SumOptions {
+        core,
+        summation: *summation,
+        precision: Precision::F64,
+    };
+    induced_velocity_with(segs, pts, &opts, out);
+}
 
 /// max |a − b| / max |b| over the targets.
 fn max_rel_err(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {

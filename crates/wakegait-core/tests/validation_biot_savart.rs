@@ -15,8 +15,9 @@ use proptest::prelude::*;
 use std::f64::consts::PI;
 use wakegait_core::biot_savart::{
     CoreModel, LAMB_OSEEN_ALPHA, LAMB_OSEEN_PEAK_RADIUS, Points, Segments, induced_velocity,
-    induced_velocity_serial, kernel_throughput_case, segment_velocity,
+    induced_velocity_serial, segment_velocity,
 };
+use wakegait_core::fixtures::kernel_throughput_case;
 
 /// `assert_close!(actual, expected, rel, abs [, context...])`: |a − e| ≤ rel·|e| + abs,
 /// printing both tolerances and the error on failure.

@@ -77,7 +77,7 @@
 //! - [`Method::CmaEs`]: the (μ/μ_w, λ)-CMA-ES with the default strategy parameters of
 //!   Hansen (2016, "The CMA Evolution Strategy: A Tutorial", arXiv:1604.00772, Table 1):
 //!   λ = 4 + ⌊3 ln n⌋, μ = ⌊λ/2⌋, log weights, cumulation c_σ, c_c, rank-one c_1, rank-μ c_μ,
-//!   damping d_σ, h_σ stall of p_c. Seeded ([`SplitMix64`] + Box–Muller), so a run is
+//!   damping d_σ, h_σ stall of p_c. Seeded (SplitMix64 + Box–Muller), so a run is
 //!   reproducible. Bounds: a candidate outside the box is resampled up to 10 times, then
 //!   clamped; the update uses the point actually evaluated. One generation = one parallel
 //!   batch. Converged when σ · max √eig(C) < `x_tolerance`.
@@ -104,10 +104,10 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use rayon::prelude::*;
 
-use crate::biot_savart::SplitMix64;
 use crate::geometry::{BladeElements, Planform, Wing};
 use crate::kinematics::{FourierSeries, Kinematics, Morphing, ShapeFunctions};
 use crate::linkage::LinkageParams;
+use crate::rng::SplitMix64;
 use crate::simulation::CaseParams;
 use crate::wake::WakeStructure;
 

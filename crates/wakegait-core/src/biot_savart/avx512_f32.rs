@@ -1,0 +1,130 @@
+//! AVX-512F lanes of the f32 kernel: 16 f32 per `__m512` (DESIGN.md §6). Only reachable after
+//! `is_x86_feature_detected!("avx512f")` ([`super::has_avx512`]).
+//!
+//! Refinements (the simple operations are one instruction each, see `avx512_simple_ops`):
+//!
+//! * 1/√x = `vrsqrt14ps` (|ε| < 2⁻¹⁴) and one Newton step, error (3/8)(2ε)² < 2⁻²⁷;
+//! * 1/x = `vrcp14ps` and one Newton step, error ε² < 2⁻²⁸;
+//! * 1 − e^{−x} by Cody–Waite reduction −x = k ln2 + r, |r| ≤ ln2/2 (ln2 split into a 9-bit
+//!   head, so k·ln2_hi is exact), expm1(r) by its degree-7 Taylor polynomial (truncation
+//!   r⁸/8! < 1.5e-8 |r|) by Estrin's scheme, and `vscalefps`;
+//! * the f32 block sums are widened exactly to f64 (`vcvtps2pd`) and added to f64 accumulators.
+
+use super::driver::{F32_LANES as LANES, Model};
+use super::kernel_f32::{AccLanes, TargetLanes};
+use super::lanes::{Lanes, avx512_simple_ops};
+use std::arch::x86_64::*;
+
+/// Sixteen f32 lanes.
+#[derive(Clone, Copy)]
+pub(super) struct Z(pub(super) __m512);
+
+// SAFETY (whole impl): see `avx512_simple_ops`; the refinements below only combine the
+// simple operations with `rsqrt14`, `rcp14`, `roundscale`, `scalef` and conversions.
+impl Lanes<f32, LANES> for Z {
+    avx512_simple_ops!(
+        Z,
+        f32,
+        16,
+        0xFFFF,
+        _mm512_set1_ps,
+        _mm512_loadu_ps,
+        _mm512_storeu_ps,
+        _mm512_add_ps,
+        _mm512_sub_ps,
+        _mm512_mul_ps,
+        _mm512_fmadd_ps,
+        _mm512_fmsub_ps,
+        _mm512_fnmadd_ps,
+        _mm512_max_ps,
+        _mm512_min_ps,
+        _mm512_cmp_ps_mask,
+        _mm512_maskz_mov_ps,
+        _mm512_mask_blend_ps
+    );
+    #[inline(always)]
+    fn zero() -> Self {
+        Z(unsafe { _mm512_setzero_ps() })
+    }
+    #[inline(always)]
+    fn add_to_f64(self, acc: &mut [f64; LANES]) {
+        // SAFETY: `acc` holds 16 f64 (two unaligned 8-lane loads and stores).
+        unsafe {
+            let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(self.0));
+            let hi = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
+                _mm512_castps_pd(self.0),
+            )));
+            let p = acc.as_mut_ptr();
+            _mm512_storeu_pd(p, _mm512_add_pd(_mm512_loadu_pd(p), lo));
+            _mm512_storeu_pd(p.add(8), _mm512_add_pd(_mm512_loadu_pd(p.add(8)), hi));
+        }
+    }
+    #[inline(always)]
+    fn rsqrt(self) -> Self {
+        // y0 with |ε| < 2⁻¹⁴; e = 1 − x y0² ≈ 2ε; 1/√x = y0 (1 − e)^{−1/2}
+        // = y0 (1 + e/2 + 3e²/8 + …): one Newton step leaves (3/8) e² < 2⁻²⁷.
+        let x = self;
+        let y = Z(unsafe { _mm512_rsqrt14_ps(x.0) });
+        let e = x.mul(y).neg_mul_add(y, Z::splat(1.0));
+        y.mul(Z::splat(0.5)).mul_add(e, y)
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        // y0 with |ε| < 2⁻¹⁴; e = 1 − x y0; 1/x = y0 (1 + e + e² + …): error e² < 2⁻²⁸.
+        let x = self;
+        let y = Z(unsafe { _mm512_rcp14_ps(x.0) });
+        let e = x.neg_mul_add(y, Z::splat(1.0));
+        y.mul_add(e, y)
+    }
+    #[inline(always)]
+    fn one_minus_exp_neg(self) -> Self {
+        // z = −x = k ln2 + r, |r| ≤ ln2/2 (Cody–Waite split of ln2, 9-bit head);
+        // e^z − 1 = 2^k (e^r − 1) + 2^k − 1, so 1 − e^z = (1 − 2^k) − 2^k p(r).
+        const LN2_HI: f32 = f32::from_bits(0x3F31_8000); // 0.693359375
+        const LN2_LO: f32 = -2.121_944_4e-4; // ln 2 − LN2_HI
+        let z = Z::zero().sub(self);
+        let k = Z(unsafe {
+            _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(
+                z.mul(Z::splat(std::f32::consts::LOG2_E)).0,
+            )
+        });
+        let r = k.neg_mul_add(Z::splat(LN2_HI), z);
+        let r = k.neg_mul_add(Z::splat(LN2_LO), r);
+        // p(r) = e^r − 1 = r (1 + r/2! + … + r⁶/7!), truncation r⁸/8! < 1.5e-8 |r|;
+        // Estrin's scheme (3 dependent levels).
+        const C: [f32; 7] = [
+            1.0,
+            1.0 / 2.0,
+            1.0 / 6.0,
+            1.0 / 24.0,
+            1.0 / 120.0,
+            1.0 / 720.0,
+            1.0 / 5040.0,
+        ];
+        let r2 = r.mul(r);
+        let r4 = r2.mul(r2);
+        let e0 = Z::splat(C[1]).mul_add(r, Z::splat(C[0]));
+        let e1 = Z::splat(C[3]).mul_add(r, Z::splat(C[2]));
+        let e2 = Z::splat(C[5]).mul_add(r, Z::splat(C[4]));
+        let f0 = e1.mul_add(r2, e0);
+        let f1 = Z::splat(C[6]).mul_add(r2, e2);
+        let q = f1.mul_add(r4, f0);
+        let p = q.mul(r);
+        let two_k = Z(unsafe { _mm512_scalef_ps(_mm512_set1_ps(1.0), k.0) });
+        two_k.neg_mul_add(p, Z::splat(1.0).sub(two_k))
+    }
+}
+
+/// The f32 kernel body on AVX-512 (see [`super::kernel_f32`]).
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn accumulate(
+    model: Model,
+    coef: &[[f32; 9]],
+    p: &TargetLanes,
+    acc: &mut AccLanes,
+) {
+    super::kernel_f32::accumulate_generic::<Z>(model, coef, p, acc);
+}
