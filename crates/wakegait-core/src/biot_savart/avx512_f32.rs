@@ -12,7 +12,10 @@
 
 use super::driver::{F32_LANES as LANES, Model};
 use super::kernel_f32::{AccLanes, TargetLanes};
-use super::lanes::{Lanes, avx512_simple_ops};
+use super::lanes::{
+    CodyWaite, INV_FACTORIALS, Lanes, avx512_cody_waite_ops, avx512_simple_ops,
+    one_minus_exp_neg_cw,
+};
 use std::arch::x86_64::*;
 
 /// Sixteen f32 lanes.
@@ -78,40 +81,34 @@ impl Lanes<f32, LANES> for Z {
     }
     #[inline(always)]
     fn one_minus_exp_neg(self) -> Self {
-        // z = −x = k ln2 + r, |r| ≤ ln2/2 (Cody–Waite split of ln2, 9-bit head);
-        // e^z − 1 = 2^k (e^r − 1) + 2^k − 1, so 1 − e^z = (1 − 2^k) − 2^k p(r).
-        const LN2_HI: f32 = f32::from_bits(0x3F31_8000); // 0.693359375
-        const LN2_LO: f32 = -2.121_944_4e-4; // ln 2 − LN2_HI
-        let z = Z::zero().sub(self);
-        let k = Z(unsafe {
-            _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(
-                z.mul(Z::splat(std::f32::consts::LOG2_E)).0,
-            )
-        });
-        let r = k.neg_mul_add(Z::splat(LN2_HI), z);
-        let r = k.neg_mul_add(Z::splat(LN2_LO), r);
+        one_minus_exp_neg_cw(self)
+    }
+}
+
+impl CodyWaite<f32, LANES> for Z {
+    const LOG2E: f32 = std::f32::consts::LOG2_E;
+    const LN2_HI: f32 = f32::from_bits(0x3F31_8000); // 0.693359375, a 9-bit head
+    const LN2_LO: f32 = -2.121_944_4e-4; // ln 2 − LN2_HI
+    avx512_cody_waite_ops!(Z, _mm512_roundscale_ps, _mm512_scalef_ps, _mm512_set1_ps);
+    #[inline(always)]
+    fn expm1_reduced(r: Self) -> Self {
         // p(r) = e^r − 1 = r (1 + r/2! + … + r⁶/7!), truncation r⁸/8! < 1.5e-8 |r|;
         // Estrin's scheme (3 dependent levels).
-        const C: [f32; 7] = [
-            1.0,
-            1.0 / 2.0,
-            1.0 / 6.0,
-            1.0 / 24.0,
-            1.0 / 120.0,
-            1.0 / 720.0,
-            1.0 / 5040.0,
-        ];
+        // (No closure here: everything must inline into the `#[target_feature]` caller.)
+        macro_rules! c {
+            ($i:expr) => {
+                Z::splat(INV_FACTORIALS[$i] as f32)
+            };
+        }
         let r2 = r.mul(r);
         let r4 = r2.mul(r2);
-        let e0 = Z::splat(C[1]).mul_add(r, Z::splat(C[0]));
-        let e1 = Z::splat(C[3]).mul_add(r, Z::splat(C[2]));
-        let e2 = Z::splat(C[5]).mul_add(r, Z::splat(C[4]));
+        let e0 = c!(1).mul_add(r, c!(0));
+        let e1 = c!(3).mul_add(r, c!(2));
+        let e2 = c!(5).mul_add(r, c!(4));
         let f0 = e1.mul_add(r2, e0);
-        let f1 = Z::splat(C[6]).mul_add(r2, e2);
+        let f1 = c!(6).mul_add(r2, e2);
         let q = f1.mul_add(r4, f0);
-        let p = q.mul(r);
-        let two_k = Z(unsafe { _mm512_scalef_ps(_mm512_set1_ps(1.0), k.0) });
-        two_k.neg_mul_add(p, Z::splat(1.0).sub(two_k))
+        q.mul(r)
     }
 }
 

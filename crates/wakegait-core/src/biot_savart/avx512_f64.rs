@@ -11,7 +11,10 @@
 //!   `vscalefpd` for 2^k: 1 − e^{−x} = (1 − 2^k) − 2^k expm1(r), accurate relative to itself.
 
 use super::driver::{F64_LANES as LANES, Model, TargetLanes64 as TargetLanes};
-use super::lanes::{Lanes, avx512_simple_ops};
+use super::lanes::{
+    CodyWaite, INV_FACTORIALS, Lanes, avx512_cody_waite_ops, avx512_simple_ops,
+    one_minus_exp_neg_cw,
+};
 use std::arch::x86_64::*;
 
 /// Eight f64 lanes.
@@ -68,39 +71,24 @@ impl Lanes<f64, LANES> for Z {
     }
     #[inline(always)]
     fn one_minus_exp_neg(self) -> Self {
-        // z = −x = k ln2 + r, |r| ≤ ln2/2 (Cody–Waite split of ln2);
-        // e^z − 1 = 2^k (e^r − 1) + 2^k − 1, so 1 − e^z = (1 − 2^k) − 2^k p(r).
-        const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000); // ln 2 to 32 bits
-        const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76); // ln 2 − LN2_HI
-        let z = Z::splat(0.0).sub(self);
-        let k = Z(unsafe {
-            _mm512_roundscale_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(
-                z.mul(Z::splat(std::f64::consts::LOG2_E)).0,
-            )
-        });
-        let r = k.neg_mul_add(Z::splat(LN2_HI), z);
-        let r = k.neg_mul_add(Z::splat(LN2_LO), r);
+        one_minus_exp_neg_cw(self)
+    }
+}
+
+impl CodyWaite<f64, LANES> for Z {
+    const LOG2E: f64 = std::f64::consts::LOG2_E;
+    const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000); // ln 2 to 32 bits
+    const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76); // ln 2 − LN2_HI
+    avx512_cody_waite_ops!(Z, _mm512_roundscale_pd, _mm512_scalef_pd, _mm512_set1_pd);
+    #[inline(always)]
+    fn expm1_reduced(r: Self) -> Self {
         // p(r) = e^r − 1 = r (1 + r/2! + … + r¹¹/12!), error < r¹³/13! ≈ 2e-16 |r|.
-        const INV_FACT: [f64; 12] = [
-            1.0,
-            1.0 / 2.0,
-            1.0 / 6.0,
-            1.0 / 24.0,
-            1.0 / 120.0,
-            1.0 / 720.0,
-            1.0 / 5040.0,
-            1.0 / 40320.0,
-            1.0 / 362880.0,
-            1.0 / 3628800.0,
-            1.0 / 39916800.0,
-            1.0 / 479001600.0,
-        ];
         // Estrin's scheme (4 dependent levels instead of Horner's 11: the latency of this
         // chain, not the FMA count, limits the in-core kernel).
         // (No closure here: everything must inline into the `#[target_feature]` caller.)
         macro_rules! c {
             ($i:expr) => {
-                Z::splat(INV_FACT[$i])
+                Z::splat(INV_FACTORIALS[$i])
             };
         }
         let r2 = r.mul(r);
@@ -116,9 +104,7 @@ impl Lanes<f64, LANES> for Z {
         let f1 = e3.mul_add(r2, e2);
         let f2 = e5.mul_add(r2, e4);
         let q = f2.mul_add(r8, f1.mul_add(r4, f0));
-        let p = q.mul(r);
-        let two_k = Z(unsafe { _mm512_scalef_pd(_mm512_set1_pd(1.0), k.0) });
-        two_k.neg_mul_add(p, Z::splat(1.0).sub(two_k))
+        q.mul(r)
     }
 }
 

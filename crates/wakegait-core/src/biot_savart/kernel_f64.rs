@@ -324,22 +324,12 @@ mod pins {
             CoreModel::Vatistas { radius: 0.02 },
         ] {
             let prep = Prepared::new(&segs, core, false);
-            let all = 0..prep.len();
+            let mut out = vec![[f64::NAN; 3]; pts.len()];
+            driver::run(&prep, &pts, &mut out, false, Isa::Scalar);
             let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-            for first in (0..pts.len()).step_by(LANES) {
-                let n = LANES.min(pts.len() - first);
-                let p = gather_lanes(&pts, first, n);
-                let mut acc = [[0.0; LANES]; 3];
-                let ranges = std::slice::from_ref(&all);
-                accumulate_generic::<Scalar8>(prep.model, &prep.coef, ranges, &p, &mut acc);
-                for l in 0..n {
-                    for c in acc {
-                        for b in c[l].to_bits().to_le_bytes() {
-                            h ^= u64::from(b);
-                            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-                        }
-                    }
-                }
+            for b in out.iter().flatten().flat_map(|c| c.to_bits().to_le_bytes()) {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
             }
             got.push(h);
         }

@@ -18,6 +18,8 @@ pub(crate) trait Real:
 {
     /// 0.
     const ZERO: Self;
+    /// 1.
+    const ONE: Self;
     /// 1/√self (correctly rounded square root, then one division).
     fn rsqrt(self) -> Self;
     /// 1/self.
@@ -36,6 +38,7 @@ macro_rules! impl_real {
     ($t:ty) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
+            const ONE: Self = 1.0;
             #[inline(always)]
             fn rsqrt(self) -> Self {
                 1.0 / self.sqrt()
@@ -209,6 +212,76 @@ impl<T: Real, const N: usize> Lanes<T, N> for Scalar<T, N> {
     fn all_gt(self, thr: Self) -> bool {
         self.0.iter().zip(thr.0.iter()).all(|(x, t)| x > t)
     }
+}
+
+/// AVX-512 lanes that evaluate 1 − e^{−x} by Cody–Waite reduction (Cody & Waite 1980,
+/// *Software Manual for the Elementary Functions*, ch. 6): −x = k ln2 + r with k = round(−x
+/// log₂e) and |r| ≤ ln2/2, ln2 = `LN2_HI` + `LN2_LO` split so that k·`LN2_HI` is exact; then
+/// e^{−x} − 1 = 2^k expm1(r) + 2^k − 1, i.e. 1 − e^{−x} = (1 − 2^k) − 2^k expm1(r), accurate
+/// relative to itself for small x. Each precision gives its split and its polynomial.
+#[cfg(target_arch = "x86_64")]
+pub(crate) trait CodyWaite<T: Real, const N: usize>: Lanes<T, N> {
+    /// log₂e.
+    const LOG2E: T;
+    /// Leading bits of ln 2.
+    const LN2_HI: T;
+    /// ln 2 − `LN2_HI`.
+    const LN2_LO: T;
+    /// Round to the nearest integer (ties to even).
+    fn round_nearest(self) -> Self;
+    /// 2^self for integral self (`vscalef`).
+    fn exp2_int(self) -> Self;
+    /// expm1(r) for |r| ≤ ln2/2.
+    fn expm1_reduced(r: Self) -> Self;
+}
+
+/// 1/(i+1)!, i = 0..12: the Taylor coefficients of expm1(r)/r (each a correctly rounded f64
+/// division of exact operands; `as f32` of the first seven equals the f32 divisions bitwise).
+#[cfg(target_arch = "x86_64")]
+pub(crate) const INV_FACTORIALS: [f64; 12] = [
+    1.0,
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40320.0,
+    1.0 / 362880.0,
+    1.0 / 3628800.0,
+    1.0 / 39916800.0,
+    1.0 / 479001600.0,
+];
+
+/// `round_nearest` and `exp2_int` of [`CodyWaite`] for the AVX-512 wrapper `$z` (one
+/// instruction each: `roundscale` to the nearest integer, `scalef(1, k)` = 2^k).
+#[cfg(target_arch = "x86_64")]
+macro_rules! avx512_cody_waite_ops {
+    ($z:ident, $roundscale:ident, $scalef:ident, $set1:ident) => {
+        #[inline(always)]
+        fn round_nearest(self) -> Self {
+            $z(unsafe { $roundscale::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(self.0) })
+        }
+        #[inline(always)]
+        fn exp2_int(self) -> Self {
+            $z(unsafe { $scalef($set1(1.0), self.0) })
+        }
+    };
+}
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx512_cody_waite_ops;
+
+/// 1 − e^{−x} for 0 ≤ x ≤ the precision's X_MAX (see [`CodyWaite`]).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn one_minus_exp_neg_cw<T: Real, const N: usize, V: CodyWaite<T, N>>(x: V) -> V {
+    let z = V::zero().sub(x);
+    let k = z.mul(V::splat(V::LOG2E)).round_nearest();
+    let r = k.neg_mul_add(V::splat(V::LN2_HI), z);
+    let r = k.neg_mul_add(V::splat(V::LN2_LO), r);
+    let p = V::expm1_reduced(r);
+    let two_k = k.exp2_int();
+    two_k.neg_mul_add(p, V::splat(T::ONE).sub(two_k))
 }
 
 /// The lane operations that are one AVX-512 instruction each, for a wrapper `$z` of the
