@@ -125,3 +125,98 @@ pub(super) unsafe fn accumulate(
 ) {
     super::kernel_f32::accumulate_generic::<Z>(model, coef, p, acc);
 }
+
+#[cfg(test)]
+mod tests {
+    //! The AVX-512 primitives against f64 references, and the exactness the Lamb–Oseen skip
+    //! relies on.
+    use super::*;
+    use crate::biot_savart::kernel_f32::{X_FAST, X_MAX};
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn primitives(x: &[f32; LANES]) -> [[f32; LANES]; 3] {
+        let v = Z::load(x);
+        let mut out = [[0.0; LANES]; 3];
+        for (o, r) in out.iter_mut().zip([
+            v.rsqrt(),
+            v.recip(),
+            v.min(Z::splat(X_MAX)).one_minus_exp_neg(),
+        ]) {
+            let mut tmp = [0.0f32; LANES];
+            // SAFETY: `tmp` holds 16 f32.
+            unsafe { std::arch::x86_64::_mm512_storeu_ps(tmp.as_mut_ptr(), r.0) };
+            *o = tmp;
+        }
+        out
+    }
+
+    /// Runs `primitives` on `xs` in vectors of 16 (None without AVX-512).
+    fn run(xs: &[f32]) -> Option<Vec<[f32; 3]>> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if crate::biot_savart::has_avx512() {
+                let mut res = Vec::with_capacity(xs.len());
+                for c in xs.chunks(LANES) {
+                    let mut x = [c[c.len() - 1]; LANES];
+                    x[..c.len()].copy_from_slice(c);
+                    // SAFETY: AVX-512F was detected just above.
+                    let r = unsafe { primitives(&x) };
+                    res.extend((0..c.len()).map(|l| [r[0][l], r[1][l], r[2][l]]));
+                }
+                return Some(res);
+            }
+        }
+        let _ = xs;
+        None
+    }
+
+    #[test]
+    fn rsqrt_recip_and_one_minus_exp_are_f32_accurate() {
+        // Log-spaced x over the whole range the kernel uses: 1/√ and 1/x within 2⁻²³ (the
+        // refined estimates are within 2⁻²⁷ before rounding), 1 − e^{−x} within 4 u relative
+        // (polynomial truncation < 1.5e-8 plus a few roundings), also for x down to 1e-30.
+        let mut xs = Vec::new();
+        let mut x = 1e-30f64;
+        while x < 1e30 {
+            xs.push(x as f32);
+            x *= 1.001;
+        }
+        let Some(r) = run(&xs) else { return };
+        for (&x, r) in xs.iter().zip(&r) {
+            let xd = f64::from(x);
+            let rs = 1.0 / xd.sqrt();
+            let rc = 1.0 / xd;
+            assert!(
+                (f64::from(r[0]) - rs).abs() <= rs * 2f64.powi(-23),
+                "rsqrt({x})"
+            );
+            assert!(
+                (f64::from(r[1]) - rc).abs() <= rc * 2f64.powi(-23),
+                "recip({x})"
+            );
+            let e = -(-xd.min(f64::from(X_MAX))).exp_m1();
+            assert!(
+                (f64::from(r[2]) - e).abs() <= e * 4.0 * 2f64.powi(-24),
+                "1 − exp(−{x}): {} vs {e}",
+                r[2]
+            );
+        }
+    }
+
+    #[test]
+    fn one_minus_exp_is_exactly_one_beyond_x_fast() {
+        // Every f32 in (X_FAST, X_MAX] (2²⁰ values), and some beyond (clamped to X_MAX).
+        let mut xs = Vec::new();
+        let mut x = X_FAST.next_up();
+        while x <= X_MAX {
+            xs.push(x);
+            x = x.next_up();
+        }
+        xs.extend([25.0, 1e3, 1e30, f32::MAX]);
+        let Some(r) = run(&xs) else { return };
+        for (&x, r) in xs.iter().zip(&r) {
+            assert_eq!(r[2], 1.0, "1 − exp(−{x})");
+        }
+    }
+}
