@@ -50,7 +50,7 @@
 //! |---|---|
 //! | `types.rs` | [`CoreModel`], [`Segments`], [`Points`] |
 //! | `sum.rs` | [`SumOptions`], [`Precision`], [`induced_velocity_with`] |
-//! | `lanes.rs` | the lane operations (`Real`, `Lanes`) and the portable fallback, both precisions |
+//! | `lanes.rs` | the lane operations (`Real`, `Lanes`, `CodyWaite`: 1 − e^{−x}) and the portable fallback, both precisions |
 //! | `driver.rs` | the three-stage segment pipeline, target vectors, rayon chunking, both precisions |
 //! | `kernel_f64.rs`, `kernel_f32.rs` | per precision: segment constants, core factors, public sums |
 //! | `avx512_f64.rs`, `avx512_f32.rs` | the AVX-512 intrinsics and refinements of each precision |
