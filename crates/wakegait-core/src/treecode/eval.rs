@@ -1,0 +1,308 @@
+//! Evaluation: velocity scale, target batches, acceptance test and the traversal (see the
+//! parent module for the criterion and the accuracy contract).
+
+use super::build::{
+    N_SAMPLE, Node, REG_BUDGET, ROUND0_STRIDE, Reg, TRUNC_BUDGET, Tree, dist2, norm,
+};
+use super::far::far_field;
+use super::tables::Tables;
+use super::{FOUR_PI, TreecodeStats};
+use crate::biot_savart::{LANES, Points, TargetLanes};
+use rayon::prelude::*;
+use std::ops::Range;
+
+impl Tree {
+    /// Lower bound of max |u_direct| over the targets: the exact (direct) maximum over an
+    /// evenly spaced sample of [`N_SAMPLE`] targets \[m/s\].
+    fn velocity_scale(&self, targets: &Points) -> f64 {
+        let m = targets.len();
+        let ns = m.min(N_SAMPLE);
+        let all = 0..self.prep.len();
+        let mut umax: f64 = 0.0;
+        let mut j = 0;
+        while j < ns {
+            let mut p = [[0.0; LANES]; 3];
+            let cnt = (ns - j).min(LANES);
+            for l in 0..LANES {
+                let t = ((j + l.min(cnt - 1)) * m) / ns;
+                p[0][l] = targets.x[t];
+                p[1][l] = targets.y[t];
+                p[2][l] = targets.z[t];
+            }
+            let mut acc = [[0.0; LANES]; 3];
+            self.prep
+                .accumulate(std::slice::from_ref(&all), &p, &mut acc);
+            for l in 0..cnt {
+                let u = (acc[0][l].powi(2) + acc[1][l].powi(2) + acc[2][l].powi(2)).sqrt();
+                if u.is_finite() {
+                    umax = umax.max(u);
+                }
+            }
+            j += cnt;
+        }
+        umax
+    }
+
+    pub(super) fn evaluate(&self, targets: &Points, out: &mut [[f64; 3]]) -> TreecodeStats {
+        targets.assert_consistent();
+        assert_eq!(
+            out.len(),
+            targets.len(),
+            "out must have one entry per target"
+        );
+        let mut stats = TreecodeStats {
+            order: self.tables.p,
+            theta: self.theta,
+            nodes: self.nodes.len(),
+            ..TreecodeStats::default()
+        };
+        if targets.is_empty() {
+            return stats;
+        }
+        // Two deterministic rounds: every ROUND0_STRIDE-th batch (spread over the targets, as
+        // batches are in spatial order) with the sampled scale, then the others with the scale
+        // raised to what round 0 found: max |u_direct| ≥ |u_tree| / (1 + tolerance).
+        let batches = target_batches(targets);
+        let sampled = self.velocity_scale(targets);
+        let run = |round0: bool, u_ref: f64| {
+            let scale = self.tolerance * u_ref;
+            let eps = (TRUNC_BUDGET * scale, REG_BUDGET * scale);
+            batches
+                .par_iter()
+                .enumerate()
+                .map_init(
+                    || Scratch::new(&self.tables),
+                    |scratch, (i, b)| {
+                        if (i % ROUND0_STRIDE == 0) == round0 {
+                            Some(self.evaluate_batch(targets, b, eps, scratch))
+                        } else {
+                            None
+                        }
+                    },
+                )
+                .collect::<Vec<_>>()
+        };
+        let first = run(true, sampled);
+        let mut u_ref = sampled;
+        for (b, r) in batches.iter().zip(&first) {
+            if let Some((acc, _, _)) = r {
+                for l in 0..b.idx.len() {
+                    let u = (acc[0][l].powi(2) + acc[1][l].powi(2) + acc[2][l].powi(2)).sqrt();
+                    if u.is_finite() {
+                        u_ref = u_ref.max(u / (1.0 + self.tolerance));
+                    }
+                }
+            }
+        }
+        stats.velocity_scale = u_ref;
+        let second = run(false, u_ref);
+        let results: Vec<(TargetLanes, usize, usize)> = first
+            .into_iter()
+            .zip(second)
+            .map(|(a, b)| a.or(b).unwrap_or(([[0.0; LANES]; 3], 0, 0)))
+            .collect();
+        for (b, (acc, n_far, n_near)) in batches.iter().zip(results.iter()) {
+            for (l, &t) in b.idx.iter().enumerate() {
+                out[t] = [acc[0][l], acc[1][l], acc[2][l]];
+            }
+            stats.far_evaluations += n_far * b.idx.len();
+            stats.near_interactions += n_near * b.idx.len();
+        }
+        stats
+    }
+
+    /// Acceptance test of node `node` for batch `b` with absolute error budget `eps` \[m/s\]:
+    /// * r_n ≤ θ·D_c, D_c = |c_n − c_b| − r_b (every target at least r_n/θ from the centre);
+    /// * truncation estimate S (p+2) θ_e^{p+1} / (4π D_c² (1 − θ_e)²) ≤ eps, θ_e = r_n/D_c,
+    ///   S = Σ|Γ|ℓ (Legendre bound of the remainder of the degree-p expansion of ∇(1/r));
+    /// * regularization bound S · sup_{ρ≥ρ_min} ρ(1 − g(ρ)) / (4π D³) ≤ eps, D = D_c − r_n,
+    ///   with ρ_min ≥ D_c sin(φ − β − asin(r_b/|c_n − c_b|)) − r_n the smallest distance from a
+    ///   target to a segment line (φ: angle between c_b − c_n and the node's direction cone of
+    ///   half-angle β).
+    fn accept(&self, node: &Node, b: &Batch, eps: (f64, f64)) -> bool {
+        let (eps, eps_r) = eps;
+        let w = [
+            b.center[0] - node.center[0],
+            b.center[1] - node.center[1],
+            b.center[2] - node.center[2],
+        ];
+        let d = norm(w);
+        let dc = d - b.radius;
+        if !(node.radius <= self.theta * dc) {
+            return false;
+        }
+        let te = node.radius / dc;
+        let p = self.tables.p as i32;
+        let s = node.strength;
+        let trunc =
+            s * f64::from(p + 2) * te.powi(p + 1) / (FOUR_PI * dc * dc * (1.0 - te).powi(2));
+        if !(trunc <= eps) {
+            return false;
+        }
+        if let Reg::None = self.reg {
+            return true;
+        }
+        let dmin = dc - node.radius;
+        let scale = s / (FOUR_PI * dmin * dmin * dmin);
+        // Cheap test first: the bound without any direction information.
+        if scale * self.reg.bound(0.0) <= eps_r {
+            return true;
+        }
+        if node.cos_beta <= 0.0 || !(d > 0.0) {
+            return false;
+        }
+        // ρ_min from the cone: sin(φ − (β + γ)) by angle-sum identities, sin γ = r_b/d.
+        let cphi =
+            ((w[0] * node.axis[0] + w[1] * node.axis[1] + w[2] * node.axis[2]).abs() / d).min(1.0);
+        let sphi = (1.0 - cphi * cphi).max(0.0).sqrt();
+        let (cb, sb) = (node.cos_beta, node.sin_beta);
+        let sg = (b.radius / d).min(1.0);
+        let cg = (1.0 - sg * sg).max(0.0).sqrt();
+        let cbg = cb * cg - sb * sg;
+        if cbg <= 0.0 {
+            return false;
+        }
+        let sbg = sb * cg + cb * sg;
+        let sin_ang = (sphi * cbg - cphi * sbg).max(0.0);
+        let rho_min = (dc * sin_ang - node.radius).max(0.0);
+        scale * self.reg.bound(rho_min) <= eps_r
+    }
+
+    fn evaluate_batch(
+        &self,
+        targets: &Points,
+        b: &Batch,
+        eps: (f64, f64),
+        scratch: &mut Scratch,
+    ) -> (TargetLanes, usize, usize) {
+        let mut p = [[0.0; LANES]; 3];
+        for l in 0..LANES {
+            let t = b.idx[l.min(b.idx.len() - 1)];
+            p[0][l] = targets.x[t];
+            p[1][l] = targets.y[t];
+            p[2][l] = targets.z[t];
+        }
+        let mut acc = [[0.0; LANES]; 3];
+        if self.nodes.is_empty() {
+            return (acc, 0, 0);
+        }
+        scratch.far.clear();
+        scratch.near.clear();
+        scratch.stack.clear();
+        scratch.stack.push(0);
+        while let Some(ni) = scratch.stack.pop() {
+            let node = &self.nodes[ni];
+            if self.accept(node, b, eps) {
+                scratch.far.push(ni);
+            } else if let Some([c0, c1]) = node.children {
+                scratch.stack.push(c1);
+                scratch.stack.push(c0);
+            } else {
+                match scratch.near.last_mut() {
+                    Some(last) if last.end == node.range.start => last.end = node.range.end,
+                    _ => scratch.near.push(node.range.clone()),
+                }
+            }
+        }
+        let n_far = scratch.far.len();
+        let n_near = scratch.near.iter().map(|r| r.len()).sum::<usize>();
+        far_field(self, &scratch.far, &p, &mut acc, &mut scratch.a);
+        self.prep.accumulate(&scratch.near, &p, &mut acc);
+        (acc, n_far, n_near)
+    }
+}
+
+/// A batch of up to [`LANES`] targets.
+struct Batch {
+    idx: Vec<usize>,
+    center: [f64; 3],
+    radius: f64,
+}
+
+/// Groups the targets spatially (median bisection into runs of [`LANES`]).
+fn target_batches(targets: &Points) -> Vec<Batch> {
+    let n = targets.len();
+    let pt = |i: usize| targets.get(i);
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut leaves = Vec::new();
+    let mut stack = vec![(0usize, n)];
+    while let Some((s, e)) = stack.pop() {
+        let m = e - s;
+        if m <= LANES {
+            leaves.push((s, e));
+            continue;
+        }
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for &i in &order[s..e] {
+            let q = pt(i);
+            for d in 0..3 {
+                lo[d] = lo[d].min(q[d]);
+                hi[d] = hi[d].max(q[d]);
+            }
+        }
+        let mut axis = 0;
+        for d in 1..3 {
+            if hi[d] - lo[d] > hi[axis] - lo[axis] {
+                axis = d;
+            }
+        }
+        // Split at a multiple of LANES so that batches are full.
+        let h = (m / 2).div_ceil(LANES) * LANES;
+        let h = h.min(m - 1);
+        order[s..e].select_nth_unstable_by(h, |&i, &j| pt(i)[axis].total_cmp(&pt(j)[axis]));
+        stack.push((s + h, e));
+        stack.push((s, s + h));
+    }
+    leaves.sort_unstable();
+    leaves
+        .into_iter()
+        .map(|(s, e)| {
+            let idx = order[s..e].to_vec();
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for &i in &idx {
+                let q = pt(i);
+                for d in 0..3 {
+                    lo[d] = lo[d].min(q[d]);
+                    hi[d] = hi[d].max(q[d]);
+                }
+            }
+            let c = [
+                0.5 * (lo[0] + hi[0]),
+                0.5 * (lo[1] + hi[1]),
+                0.5 * (lo[2] + hi[2]),
+            ];
+            let r = idx
+                .iter()
+                .map(|&i| dist2(pt(i), c))
+                .fold(0.0, f64::max)
+                .sqrt();
+            Batch {
+                idx,
+                center: c,
+                radius: r,
+            }
+        })
+        .collect()
+}
+
+/// Per-thread scratch space of the traversal.
+pub(super) struct Scratch {
+    /// Taylor coefficients aₖ for the 8 lanes, n_a + 1 rows (the last is zero).
+    pub(super) a: Vec<[f64; LANES]>,
+    far: Vec<usize>,
+    near: Vec<Range<usize>>,
+    stack: Vec<usize>,
+}
+
+impl Scratch {
+    pub(super) fn new(t: &Tables) -> Self {
+        Self {
+            a: vec![[0.0; LANES]; t.n_a + 1],
+            far: Vec::new(),
+            near: Vec::new(),
+            stack: Vec::new(),
+        }
+    }
+}

@@ -1,0 +1,288 @@
+//! Fast summation of the straight-segment Biot–Savart kernel (DESIGN.md §6): a Barnes–Hut
+//! treecode with Cartesian Taylor expansions of vector (vorticity) moments.
+//!
+//! # Equations
+//!
+//! A segment A→B of circulation Γ is the line vorticity ω(y) dV = Γ r0 dt, y = A + t r0,
+//! t ∈ [0, 1], r0 = B − A. The singular velocity of a vorticity distribution is
+//!
+//! u(x) = (1/4π) ∫ ∇ₓφ(x − y) × ω(y) dy,   φ(r) = 1/|r|.
+//!
+//! For the segments of a tree node with expansion centre c (the centre of the node's box),
+//! write y = c + d and expand in d (Lindsay & Krasny 2001, *J. Comput. Phys.* 172, 879, §3):
+//!
+//! φ(R − d) = Σₖ aₖ(R) dᵏ,   aₖ(R) = (1/k!) (−∂_R)ᵏ φ(R),   R = x − c,
+//!
+//! with multi-indices k = (k₁, k₂, k₃), dᵏ = d₁^k₁ d₂^k₂ d₃^k₃, k! = k₁!k₂!k₃!. Then
+//!
+//! u(x) = −(1/4π) Σ_{|k|≤p} Σᵢ (kᵢ+1) a_{k+eᵢ}(R) eᵢ × Mₖ,   Mₖ = Σ_segments Γ r0 ∫₀¹ dᵏ dt.
+//!
+//! The vector moments Mₖ (|k| ≤ p) are computed exactly at the leaves (Gauss–Legendre in t with
+//! ⌊p/2⌋+1 points, exact for the degree-p polynomial) and shifted to the parents with the binomial
+//! theorem (M2M). So the finite length of every segment is part of the expansion: the order-0
+//! term is the vortex element α = Σ Γ(B − A), the higher orders carry its dipole, quadrupole, …
+//! moments. The Taylor coefficients follow the recurrence of Lindsay & Krasny (2001) for the
+//! regularized kernel, here with zero smoothing (δ = 0):
+//!
+//! |k| |R|² aₖ − (2|k|−1) Σᵢ Rᵢ a_{k−eᵢ} + (|k|−1) Σᵢ a_{k−2eᵢ} = 0,   a₀ = 1/|R|.
+//!
+//! # Tree
+//!
+//! Segments are first separated into three direction classes (the axis of the largest
+//! component of B − A), then each class is bisected at the median midpoint along the longest
+//! axis down to `leaf_size` segments (coincident midpoints stay in one leaf). A node stores its
+//! box centre c (the expansion centre), its radius r_n (largest distance from c to an end point,
+//! so the ball contains the whole segments), S = Σ|Γ|ℓ, and the cone (axis, half-angle β)
+//! containing its segments' line directions. Targets are grouped spatially in batches of 8
+//! (one SIMD vector) with centre c_b and radius r_b.
+//!
+//! # Acceptance criterion (error-controlled) and near field
+//!
+//! A node is evaluated by its expansion for a whole batch when, with D_c = |c − c_b| − r_b
+//! (smallest target distance from c), θ_e = r_n/D_c and D = D_c − r_n (smallest distance to a
+//! segment), all of these hold (see `Tree::accept`):
+//!
+//! 1. θ_e ≤ θ (default 0.75; the series converges for θ_e < 1);
+//! 2. truncation: S (p+2) θ_e^{p+1} / (4π D_c² (1−θ_e)²) ≤ 1.0 · tol · U_ref — the Legendre
+//!    bound Σ_{n>p} (n+1) θ_eⁿ of the remainder of the degree-p expansion of ∇(1/r);
+//! 3. regularization: the far field is the singular kernel, and for one segment
+//!    |u_reg − u_sing| = (1 − g(ρ)) |u_sing| ≤ |Γ| ℓ ρ (1 − g(ρ)) / (4π D³) (because
+//!    |cos θ1 − cos θ2| = ∫ ρ²/r³ ds ≤ ℓρ²/D³), so the node's error is at most
+//!    S · sup_{ρ≥ρ_min} ρ(1 − g(ρ)) / (4π D³) ≤ 0.03 · tol · U_ref, where ρ_min is a lower
+//!    bound of the distance from the batch to the segments' (infinite) lines, from the direction
+//!    cone. sup ρ(1 − g) is 0.43 r_c (Lamb–Oseen) or 0.40 r_c (Vatistas) when nothing is known.
+//!
+//! Otherwise the node is opened; the segments of opened leaves are summed directly with the
+//! regularized SIMD kernel of [`crate::biot_savart`].
+//!
+//! Criterion 3 is what the regularization costs: the core models regularize on the distance
+//! from the segment's *infinite line*, so a segment changes the velocity at a target near the
+//! extension of its line even from far away (by up to ~0.4 r_c/D times its far field). In a
+//! wake sheet every target lies near the lines of its own row and column of the lattice, so
+//! those segments stay in the near field out to a distance D ∝ (r_c S/(tol U))^{1/3}. With the
+//! singular kernel (`CoreModel::None`) only criteria 1–2 apply and the tree is 2–3× cheaper.
+//!
+//! # Accuracy contract
+//!
+//! `tolerance` bounds the error in the max norm relative to the largest velocity:
+//!
+//! max_targets |u_tree − u_direct| ≤ tolerance · max_targets |u_direct|.
+//!
+//! U_ref is a lower bound of max |u_direct|, raised in two deterministic rounds: first the
+//! exact maximum over 64 sampled targets; then every 8th batch is evaluated with that scale and
+//! U_ref becomes max(U_ref, max |u_tree|/(1 + tol)) over those batches, which is used for all
+//! other batches. The per-node estimates are conservative but their sum over the far nodes is
+//! not bounded, so the contract is a calibrated heuristic, not a theorem: on random segment
+//! clouds and the flapping-wake sheet (tests/treecode.rs, `calibration_table`) the measured
+//! error stays 3–50× below the tolerance for 1e-2 ≥ tol ≥ 1e-6. The order p is chosen from the
+//! tolerance for speed (3, 4, 5, 7, 9 for tol ≥ 1e-3, 1e-5, 1e-7, 1e-9, below) and is also the
+//! lowest order accepted (order 2 at tol 1e-6 gave 1.9× the tolerance: with fewer terms the
+//! per-node estimates add up); `order` (higher) and `theta` can be set explicitly.
+//!
+//! # Cost and determinism
+//!
+//! Building the tree is O(N log N) (serial); evaluation is O(M log N) for M targets (parallel
+//! over batches with rayon), plus the near field, which is constant per target for a fixed
+//! segment density. The result for each target is a fixed-order sum (far nodes in traversal
+//! order, then near segments in tree order) that depends on the batches and the tree only, never
+//! on the number of threads (bitwise).
+//!
+//! References: Barnes & Hut (1986), *Nature* 324, 446; Lindsay & Krasny (2001), *J. Comput.
+//! Phys.* 172, 879 (Cartesian Taylor treecode for vortex sheets); DESIGN.md §6.
+//!
+//! Units: positions \[m\], circulation [m²/s], velocity \[m/s\].
+
+mod build;
+mod eval;
+mod far;
+mod fixture;
+mod tables;
+
+pub use fixture::wake_sheet_case;
+
+use crate::biot_savart::{self, CoreModel, Points, Segments};
+use build::Tree;
+
+const FOUR_PI: f64 = 4.0 * std::f64::consts::PI;
+/// Highest expansion order supported.
+pub const MAX_ORDER: usize = 12;
+
+/// Parameters of the treecode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TreecodeParams {
+    /// Requested accuracy, dimensionless: max |u_tree − u_direct| ≤ tolerance · max |u_direct|
+    /// over the targets (see the module docs). Default 1e-4. Values that are not finite or
+    /// below 1e-12 make the treecode fall back to direct summation.
+    pub tolerance: f64,
+    /// Largest number of segments in a leaf. Default 32; values < 1 are taken as 1.
+    pub leaf_size: usize,
+    /// Taylor expansion order p; `None` = chosen from `tolerance` (3, 4, 5, 7, 9 for
+    /// tolerance ≥ 1e-3, 1e-5, 1e-7, 1e-9, below). An explicit order is raised to that value if
+    /// lower (with fewer terms the per-node error estimates add up beyond the tolerance: order 2
+    /// gave 1.9× the tolerance at 1e-6) and capped at [`MAX_ORDER`].
+    pub order: Option<usize>,
+    /// Largest opening ratio θ ∈ (0, 1) (node radius / distance from the node centre) at which
+    /// an expansion may be used; `None` = 0.75. The error criteria usually bind first.
+    pub theta: Option<f64>,
+}
+
+impl Default for TreecodeParams {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-4,
+            leaf_size: 32,
+            order: None,
+            theta: None,
+        }
+    }
+}
+
+impl TreecodeParams {
+    /// Params with the given tolerance and defaults otherwise.
+    pub fn with_tolerance(tolerance: f64) -> Self {
+        Self {
+            tolerance,
+            ..Self::default()
+        }
+    }
+
+    /// (order p, θ) actually used: explicit values (order at least the table's), else the
+    /// calibrated table.
+    pub fn order_and_theta(&self) -> (usize, f64) {
+        let (p, theta) = auto_order_theta(self.tolerance);
+        let p = self.order.unwrap_or(p).max(p).min(MAX_ORDER);
+        let theta = match self.theta {
+            Some(t) if t.is_finite() && t > 0.0 && t < 1.0 => t,
+            _ => theta,
+        };
+        (p, theta)
+    }
+}
+
+/// (p, θ) for a tolerance: the cheapest order measured on the wake sheet (benches/kernels.rs);
+/// the accuracy itself is controlled by the error estimates of [`Tree::accept`], θ only caps
+/// the opening ratio.
+fn auto_order_theta(tol: f64) -> (usize, f64) {
+    const TABLE: [(f64, usize); 4] = [(1e-3, 3), (1e-5, 4), (1e-7, 5), (1e-9, 7)];
+    for &(t, p) in &TABLE {
+        if tol >= t {
+            return (p, DEFAULT_THETA);
+        }
+    }
+    (9, DEFAULT_THETA)
+}
+
+/// Default cap on the opening ratio r_n/|x − c| (the Taylor series converges for ratios < 1).
+const DEFAULT_THETA: f64 = 0.75;
+
+/// How to sum the Biot–Savart kernel over all segments.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Summation {
+    /// Direct O(N·M) summation ([`biot_savart::induced_velocity`]).
+    Direct,
+    /// Treecode with the given parameters.
+    Treecode(TreecodeParams),
+    /// Direct below `min_interactions` = n_segments · n_targets, treecode above.
+    Auto {
+        /// Threshold on n_segments · n_targets (dimensionless).
+        min_interactions: f64,
+        /// Treecode parameters above the threshold.
+        tree: TreecodeParams,
+    },
+}
+
+/// Interaction count n_segments · n_targets above which the treecode (default parameters) beats
+/// the direct sum: measured on a wake moving itself (benches/kernels.rs, 2 threads, AVX-512),
+/// break-even near 8e6 (4009 segments × 2005 targets: direct and tree both 12 ms); the tree
+/// wins 1.2× at 3.2e7 and 2.7× at 5.1e8 (32035 × 16018).
+pub const AUTO_MIN_INTERACTIONS: f64 = 1e7;
+
+impl Default for Summation {
+    fn default() -> Self {
+        Summation::Auto {
+            min_interactions: AUTO_MIN_INTERACTIONS,
+            tree: TreecodeParams::default(),
+        }
+    }
+}
+
+impl Summation {
+    /// Treecode parameters if a sum of `n_segments` × `n_targets` interactions is to use the
+    /// treecode, `None` for direct summation. `auto_scale` multiplies the `Auto` threshold (1
+    /// for the f64 direct kernel; a faster direct kernel moves the break-even up).
+    pub fn tree_for(
+        &self,
+        n_segments: usize,
+        n_targets: usize,
+        auto_scale: f64,
+    ) -> Option<TreecodeParams> {
+        match *self {
+            Summation::Direct => None,
+            Summation::Treecode(p) => Some(p),
+            Summation::Auto {
+                min_interactions,
+                tree,
+            } => {
+                let n = n_segments as f64 * n_targets as f64;
+                (n >= min_interactions * auto_scale).then_some(tree)
+            }
+        }
+    }
+}
+
+/// Velocity \[m/s\] at every target induced by all segments with the chosen summation;
+/// `out` has `targets.len()` entries and is overwritten. Parallel over targets with rayon's
+/// current pool; results do not depend on the number of threads.
+pub fn induced_velocity_summed(
+    segments: &Segments,
+    targets: &Points,
+    core: CoreModel,
+    summation: &Summation,
+    out: &mut [[f64; 3]],
+) {
+    match summation.tree_for(segments.len(), targets.len(), 1.0) {
+        Some(p) => {
+            induced_velocity_treecode(segments, targets, core, &p, out);
+        }
+        None => biot_savart::induced_velocity(segments, targets, core, out),
+    }
+}
+
+/// Work counters of one treecode evaluation (for benchmarks and tests).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TreecodeStats {
+    /// Expansion order p used.
+    pub order: usize,
+    /// Opening ratio θ used.
+    pub theta: f64,
+    /// Number of tree nodes.
+    pub nodes: usize,
+    /// U_ref \[m/s\]: the velocity scale of the error budget of the second round (a lower bound
+    /// of max |u_direct|, see the module docs).
+    pub velocity_scale: f64,
+    /// Target–node far-field expansion evaluations.
+    pub far_evaluations: usize,
+    /// Target–segment direct (near-field) interactions.
+    pub near_interactions: usize,
+}
+
+/// Treecode summation with explicit parameters, returning its work counters; `out` as in
+/// [`induced_velocity_summed`]. Falls back to direct summation (counters of a direct sum) when
+/// `params.tolerance` is not finite or below 1e-12.
+pub fn induced_velocity_treecode(
+    segments: &Segments,
+    targets: &Points,
+    core: CoreModel,
+    params: &TreecodeParams,
+    out: &mut [[f64; 3]],
+) -> TreecodeStats {
+    if params.tolerance.is_finite() && params.tolerance >= 1e-12 {
+        Tree::build(segments, core, params).evaluate(targets, out)
+    } else {
+        biot_savart::induced_velocity(segments, targets, core, out);
+        TreecodeStats {
+            near_interactions: segments.len() * targets.len(),
+            ..TreecodeStats::default()
+        }
+    }
+}
