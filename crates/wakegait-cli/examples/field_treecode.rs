@@ -1,8 +1,11 @@
 //! Velocity of N_t field points (a regular grid around the wake) induced by N_s wake segments:
-//! treecode (tolerance 1e-4) against the direct sum, whose time is measured on a 1 % subset of
-//! the targets and scaled. Shows the treecode's cost growing like N log N.
+//! treecode (tolerance 1e-4, Lamb–Oseen core r_c = 1 cm) against the direct sum, whose time
+//! is measured on a 1 % subset of the targets and scaled. Shows the treecode's cost growing
+//! like N log N (N = N_s + N_t) and its work counters (DESIGN.md §6).
 //!
-//! `cargo run --release -p wakegait-cli --example field_treecode`
+//! `cargo run --release -p wakegait-cli --example field_treecode [-- max_rows]`
+//!
+//! `max_rows` (default 1235, i.e. 100 075 segments × 10⁶ points) drops the larger rows.
 
 use std::time::Instant;
 
@@ -10,12 +13,19 @@ use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity};
 use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
 
 fn main() {
+    let max_rows: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1235);
     let core = CoreModel::LambOseen { radius: 0.01 };
     println!(
-        "| segments | grid points | tree [s] | direct (scaled from 1 %) [s] | speed-up | max error / max |u| (1 % subset) |"
+        "| segments N_s | grid points N_t | tree [s] | tree / (N log₂ N) [ns] | direct (scaled from 1 %) [s] | speed-up | max error / max \\|u\\| (1 % subset) | near / target | far / target | M2L |"
     );
-    println!("|---|---|---|---|---|---|");
-    for (rows, side) in [(150, 50), (300, 63), (600, 79), (1200, 100)] {
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for (rows, side) in [(155, 50), (309, 63), (618, 79), (1235, 100)] {
+        if rows > max_rows {
+            continue;
+        }
         let segs = wake_sheet_case(41, rows);
         let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
         for s in 0..segs.len() {
@@ -40,7 +50,8 @@ fn main() {
         let n = targets.len();
         let mut tree = vec![[0.0; 3]; n];
         let t = Instant::now();
-        induced_velocity_treecode(&segs, &targets, core, &TreecodeParams::default(), &mut tree);
+        let st =
+            induced_velocity_treecode(&segs, &targets, core, &TreecodeParams::default(), &mut tree);
         let t_tree = t.elapsed().as_secs_f64();
         let mut subset = Points::default();
         let idx: Vec<usize> = (0..n).step_by(100).collect();
@@ -58,14 +69,19 @@ fn main() {
             .zip(&direct)
             .map(|(&i, d)| norm(&[tree[i][0] - d[0], tree[i][1] - d[1], tree[i][2] - d[2]]))
             .fold(0.0, f64::max);
+        let big_n = (segs.len() + n) as f64;
         println!(
-            "| {} | {} | {:.2} | {:.1} | {:.0}× | {:.1e} |",
+            "| {} | {} | {:.2} | {:.0} | {:.1} | {:.0}× | {:.1e} | {:.0} | {:.0} | {:.2e} |",
             segs.len(),
             n,
             t_tree,
+            t_tree / (big_n * big_n.log2()) * 1e9,
             t_direct,
             t_direct / t_tree,
-            err / umax
+            err / umax,
+            st.near_interactions as f64 / n as f64,
+            st.far_evaluations as f64 / n as f64,
+            st.local_expansions as f64,
         );
     }
 }

@@ -24,6 +24,9 @@ pub(super) struct Node {
     /// cos and sin of the cone's half-angle β (cos β = 0: any direction).
     pub(super) cos_beta: f64,
     pub(super) sin_beta: f64,
+    /// Largest distance of an end point from the axis line through c (the node radius when
+    /// the node has no direction cone) \[m\].
+    pub(super) perp_radius: f64,
     /// Segments range in tree order.
     pub(super) range: Range<usize>,
     /// Children node indices (both or none).
@@ -66,6 +69,13 @@ impl Reg {
 /// at 1e-6; 1 keeps them ≤ 0.36·tolerance for every order and leaf size tried
 /// (`calibration_table` in tests/treecode.rs).
 pub(super) const TRUNC_BUDGET: f64 = 1.0;
+/// Share of the truncation budget allowed to one M2L translation (local expansion of a
+/// source node about a target-node centre). The local expansion's truncation estimate
+/// (θ_m = (r_n + r_T)/|c_T − c_n|) is less pessimistic than the point estimate: with the
+/// full budget the largest error on the `field_treecode` grid (155 rows, 1 % subset) was
+/// 1.2e-4 of the subset's max |u| at tolerance 1e-4 (5.0e-5 without M2L), with 0.3 it is
+/// 8.2e-5, with 0.5 9.2e-5.
+pub(super) const M2L_TRUNC_SHARE: f64 = 0.3;
 /// Regularization-error bound allowed per far-field interaction, in units of tolerance·U_ref.
 /// The bound is nearly attained for targets close to a far segment's line, and the far nodes
 /// along that line add up coherently, hence a small share per node (1 gave errors of
@@ -81,11 +91,16 @@ pub(super) struct Tree {
     pub(super) tables: Tables,
     pub(super) theta: f64,
     pub(super) reg: Reg,
+    /// `reg.bound(0.0)`: sup ρ(1 − g(ρ)) \[m\].
+    pub(super) reg_sup: f64,
     pub(super) tolerance: f64,
     pub(super) nodes: Vec<Node>,
     /// Scaled moments of each node (see [`scaled_moments`]), n_m per node, in [`Tables`]
     /// order [m³/s · mᵏ].
     pub(super) moments: Vec<[f64; 6]>,
+    /// Vector moments Mₖ of each node, n_m per node, for the local expansions (M2L)
+    /// [m³/s · mᵏ].
+    pub(super) raw_moments: Vec<[f64; 3]>,
     pub(super) prep: Prepared,
 }
 
@@ -192,8 +207,22 @@ impl Tree {
                 0.0
             };
             node.sin_beta = (1.0 - node.cos_beta * node.cos_beta).sqrt();
+            node.perp_radius = if node.cos_beta > 0.0 {
+                let mut rp: f64 = 0.0;
+                for &i in idx {
+                    for e in [segments.a(i), segments.b(i)] {
+                        let v = [e[0] - c[0], e[1] - c[1], e[2] - c[2]];
+                        let va = v[0] * axis[0] + v[1] * axis[1] + v[2] * axis[2];
+                        rp = rp.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - va * va).max(0.0));
+                    }
+                }
+                rp.sqrt()
+            } else {
+                node.radius
+            };
         });
-        let moments = scaled_moments(&tables, &compute_moments(&tables, &nodes, &order, segments));
+        let raw_moments = compute_moments(&tables, &nodes, &order, segments);
+        let moments = scaled_moments(&tables, &raw_moments);
         // Per-segment cores (core growth): the regularization bound uses the largest radius.
         let reg = match (core, core.radius()) {
             (CoreModel::LambOseen { .. }, Some(rc)) => Reg::LambOseen(segments.max_core_radius(rc)),
@@ -205,9 +234,11 @@ impl Tree {
             tables,
             theta,
             reg,
+            reg_sup: reg.bound(0.0),
             tolerance: params.tolerance,
             nodes,
             moments,
+            raw_moments,
             prep,
         }
     }
@@ -242,6 +273,7 @@ fn split(
             axis: [0.0; 3],
             cos_beta: 0.0,
             sin_beta: 1.0,
+            perp_radius: 0.0,
             range: s..e,
             children: None,
         });

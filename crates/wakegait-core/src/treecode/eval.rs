@@ -2,13 +2,14 @@
 //! parent module for the criterion and the accuracy contract).
 
 use super::build::{
+    M2L_TRUNC_SHARE,
     N_SAMPLE, Node, REG_BUDGET, ROUND0_STRIDE, Reg, TRUNC_BUDGET, Tree, dist2, norm,
 };
+use super::dual::{M2lScratch, l2p};
 use super::far::far_field;
 use super::tables::Tables;
 use super::{FOUR_PI, TreecodeStats};
 use crate::biot_savart::{LANES, Points, TargetLanes};
-use rayon::prelude::*;
 use std::ops::Range;
 
 impl Tree {
@@ -64,44 +65,29 @@ impl Tree {
         // raised to what round 0 found: max |u_direct| ≥ |u_tree| / (1 + tolerance).
         let batches = target_batches(targets);
         let sampled = self.velocity_scale(targets);
-        let run = |round0: bool, u_ref: f64| {
+        let eps_of = |u_ref: f64| {
             let scale = self.tolerance * u_ref;
-            let eps = (TRUNC_BUDGET * scale, REG_BUDGET * scale);
-            batches
-                .par_iter()
-                .enumerate()
-                .map_init(
-                    || Scratch::new(&self.tables),
-                    |scratch, (i, b)| {
-                        if (i % ROUND0_STRIDE == 0) == round0 {
-                            Some(self.evaluate_batch(targets, b, eps, scratch))
-                        } else {
-                            None
-                        }
-                    },
-                )
-                .collect::<Vec<_>>()
+            (TRUNC_BUDGET * scale, REG_BUDGET * scale)
         };
-        let first = run(true, sampled);
+        let (ids0, ids1): (Vec<usize>, Vec<usize>) =
+            (0..batches.len()).partition(|i| i % ROUND0_STRIDE == 0);
+        let mut first = vec![([[0.0; LANES]; 3], 0, 0); ids0.len()];
+        let mut n_m2l = self.evaluate_dual(targets, &batches, &ids0, eps_of(sampled), &mut first);
         let mut u_ref = sampled;
-        for (b, r) in batches.iter().zip(&first) {
-            if let Some((acc, _, _)) = r {
-                for l in 0..b.idx.len() {
-                    let u = (acc[0][l].powi(2) + acc[1][l].powi(2) + acc[2][l].powi(2)).sqrt();
-                    if u.is_finite() {
-                        u_ref = u_ref.max(u / (1.0 + self.tolerance));
-                    }
+        for (&bi, (acc, _, _)) in ids0.iter().zip(&first) {
+            for l in 0..batches[bi].idx.len() {
+                let u = (acc[0][l].powi(2) + acc[1][l].powi(2) + acc[2][l].powi(2)).sqrt();
+                if u.is_finite() {
+                    u_ref = u_ref.max(u / (1.0 + self.tolerance));
                 }
             }
         }
         stats.velocity_scale = u_ref;
-        let second = run(false, u_ref);
-        let results: Vec<(TargetLanes, usize, usize)> = first
-            .into_iter()
-            .zip(second)
-            .map(|(a, b)| a.or(b).unwrap_or(([[0.0; LANES]; 3], 0, 0)))
-            .collect();
-        for (b, (acc, n_far, n_near)) in batches.iter().zip(results.iter()) {
+        let mut second = vec![([[0.0; LANES]; 3], 0, 0); ids1.len()];
+        n_m2l += self.evaluate_dual(targets, &batches, &ids1, eps_of(u_ref), &mut second);
+        stats.local_expansions = n_m2l;
+        for (&bi, (acc, n_far, n_near)) in ids0.iter().zip(&first).chain(ids1.iter().zip(&second)) {
+            let b = &batches[bi];
             for (l, &t) in b.idx.iter().enumerate() {
                 out[t] = [acc[0][l], acc[1][l], acc[2][l]];
             }
@@ -120,7 +106,6 @@ impl Tree {
     ///   target to a segment line (φ: angle between c_b − c_n and the node's direction cone of
     ///   half-angle β).
     fn accept(&self, node: &Node, b: &Batch, eps: (f64, f64)) -> bool {
-        let (eps, eps_r) = eps;
         let w = [
             b.center[0] - node.center[0],
             b.center[1] - node.center[1],
@@ -131,47 +116,98 @@ impl Tree {
         if !(node.radius <= self.theta * dc) {
             return false;
         }
-        let te = node.radius / dc;
-        let p = self.tables.p as i32;
-        let s = node.strength;
-        let trunc =
-            s * f64::from(p + 2) * te.powi(p + 1) / (FOUR_PI * dc * dc * (1.0 - te).powi(2));
-        if !(trunc <= eps) {
+        // Every target is at least D_c from the expansion centre, |d| ≤ r_n.
+        self.truncation_ok(node.strength, node.radius / dc, dc, eps.0)
+            && self.regularization_ok(node, w, b.radius, eps.1)
+    }
+
+    /// Acceptance of node `node` for a local expansion about `center` valid in the ball of
+    /// radius `radius` (M2L, see the module docs): the same tests as [`Tree::accept`] with the
+    /// truncation of the degree-p Taylor polynomial in w = y − d, |w| ≤ r_n + r_T at distance
+    /// |c_T − c_n|: θ_m = (r_n + r_T)/|c_T − c_n| ≤ θ and
+    /// S (p+2) θ_m^{p+1} / (4π |c_T − c_n|² (1 − θ_m)²) ≤ eps.
+    pub(super) fn accept_local(
+        &self,
+        node: &Node,
+        center: [f64; 3],
+        radius: f64,
+        eps: (f64, f64),
+    ) -> bool {
+        let w = [
+            center[0] - node.center[0],
+            center[1] - node.center[1],
+            center[2] - node.center[2],
+        ];
+        let d = norm(w);
+        let rw = node.radius + radius;
+        if !(rw <= self.theta * d) {
             return false;
         }
+        self.truncation_ok(node.strength, rw / d, d, M2L_TRUNC_SHARE * eps.0)
+            && self.regularization_ok(node, w, radius, eps.1)
+    }
+
+    /// Truncation estimate S (p+2) θ^{p+1} / (4π D² (1 − θ)²) ≤ eps.
+    fn truncation_ok(&self, s: f64, te: f64, dc: f64, eps: f64) -> bool {
+        let p = self.tables.p as i32;
+        let trunc =
+            s * f64::from(p + 2) * te.powi(p + 1) / (FOUR_PI * dc * dc * (1.0 - te).powi(2));
+        trunc <= eps
+    }
+
+    /// Regularization bound for targets in the ball (c_n + w, `radius`) (see [`Tree::accept`]).
+    fn regularization_ok(&self, node: &Node, w: [f64; 3], radius: f64, eps_r: f64) -> bool {
+        let d = norm(w);
+        let dc = d - radius;
+        let s = node.strength;
         if let Reg::None = self.reg {
             return true;
         }
         let dmin = dc - node.radius;
         let scale = s / (FOUR_PI * dmin * dmin * dmin);
         // Cheap test first: the bound without any direction information.
-        if scale * self.reg.bound(0.0) <= eps_r {
+        if scale * self.reg_sup <= eps_r {
             return true;
         }
         if node.cos_beta <= 0.0 || !(d > 0.0) {
             return false;
         }
-        // ρ_min from the cone: sin(φ − (β + γ)) by angle-sum identities, sin γ = r_b/d.
-        let cphi =
-            ((w[0] * node.axis[0] + w[1] * node.axis[1] + w[2] * node.axis[2]).abs() / d).min(1.0);
+        // (a) ρ_min from the cone: sin(φ − (β + γ)) by angle-sum identities, sin γ = r/d.
+        let wa = (w[0] * node.axis[0] + w[1] * node.axis[1] + w[2] * node.axis[2]).abs();
+        let cphi = (wa / d).min(1.0);
         let sphi = (1.0 - cphi * cphi).max(0.0).sqrt();
         let (cb, sb) = (node.cos_beta, node.sin_beta);
-        let sg = (b.radius / d).min(1.0);
+        let sg = (radius / d).min(1.0);
         let cg = (1.0 - sg * sg).max(0.0).sqrt();
         let cbg = cb * cg - sb * sg;
-        if cbg <= 0.0 {
+        let rho_cone = if cbg > 0.0 {
+            let sbg = sb * cg + cb * sg;
+            let sin_ang = (sphi * cbg - cphi * sbg).max(0.0);
+            (dc * sin_ang - node.radius).max(0.0)
+        } else {
+            0.0
+        };
+        // (b) ρ_min from the lines' offsets: every line passes within r_⊥ of the axis through
+        // c_n and is within β of it, so ρ ≥ |w_⊥| − r − r_⊥ − 2 sin(β/2) (|w| + r + r_n).
+        let w_perp = (d * d - wa * wa).max(0.0).sqrt();
+        let tilt = (2.0 * (1.0 - cb)).max(0.0).sqrt();
+        let rho_perp = w_perp - radius - node.perp_radius - tilt * (d + radius + node.radius);
+        let rho_min = rho_cone.max(rho_perp);
+        if !(rho_min > 0.0) {
             return false;
         }
-        let sbg = sb * cg + cb * sg;
-        let sin_ang = (sphi * cbg - cphi * sbg).max(0.0);
-        let rho_min = (dc * sin_ang - node.radius).max(0.0);
         scale * self.reg.bound(rho_min) <= eps_r
     }
 
-    fn evaluate_batch(
+    /// Velocity at the batch `b`: the local expansion `local` about the batch centre (if
+    /// any), then the source nodes `start` and their descendants, expansions for the accepted
+    /// ones and direct sums over the leaves that are not.
+    pub(super) fn evaluate_batch(
         &self,
         targets: &Points,
         b: &Batch,
+        start: &[usize],
+        local: Option<&[[f64; 3]]>,
         eps: (f64, f64),
         scratch: &mut Scratch,
     ) -> (TargetLanes, usize, usize) {
@@ -183,13 +219,13 @@ impl Tree {
             p[2][l] = targets.z[t];
         }
         let mut acc = [[0.0; LANES]; 3];
-        if self.nodes.is_empty() {
-            return (acc, 0, 0);
+        if let Some(local) = local {
+            l2p(&self.tables, local, b.center, &p, &mut acc);
         }
         scratch.far.clear();
         scratch.near.clear();
         scratch.stack.clear();
-        scratch.stack.push(0);
+        scratch.stack.extend(start.iter().rev());
         while let Some(ni) = scratch.stack.pop() {
             let node = &self.nodes[ni];
             if self.accept(node, b, eps) {
@@ -213,10 +249,10 @@ impl Tree {
 }
 
 /// A batch of up to [`LANES`] targets.
-struct Batch {
-    idx: Vec<usize>,
-    center: [f64; 3],
-    radius: f64,
+pub(super) struct Batch {
+    pub(super) idx: Vec<usize>,
+    pub(super) center: [f64; 3],
+    pub(super) radius: f64,
 }
 
 /// Groups the targets spatially (median bisection into runs of [`LANES`]).
@@ -294,6 +330,7 @@ pub(super) struct Scratch {
     far: Vec<usize>,
     near: Vec<Range<usize>>,
     stack: Vec<usize>,
+    pub(super) m2l: M2lScratch,
 }
 
 impl Scratch {
@@ -303,6 +340,7 @@ impl Scratch {
             far: Vec::new(),
             near: Vec::new(),
             stack: Vec::new(),
+            m2l: M2lScratch::new(t),
         }
     }
 }

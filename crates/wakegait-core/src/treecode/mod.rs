@@ -93,6 +93,7 @@
 //! Units: positions \[m\], circulation [m²/s], velocity \[m/s\].
 
 mod build;
+mod dual;
 mod eval;
 mod far;
 mod fixture;
@@ -262,6 +263,8 @@ pub struct TreecodeStats {
     pub velocity_scale: f64,
     /// Target–node far-field expansion evaluations.
     pub far_evaluations: usize,
+    /// Source-node → target-node translations into local expansions (M2L).
+    pub local_expansions: usize,
     /// Target–segment direct (near-field) interactions.
     pub near_interactions: usize,
 }
