@@ -17,6 +17,7 @@
 use super::FOUR_PI;
 use super::build::Tree;
 use super::eval::{Batch, Scratch};
+use super::far::fma;
 use super::tables::Tables;
 use crate::biot_savart::{LANES, Points, TargetLanes};
 
@@ -212,7 +213,7 @@ impl Tree {
 
     /// Adds to `local` (about `center`) the local expansions of the source nodes `nodes`,
     /// eight at a time (one node per SIMD lane; lanes summed in a fixed order at the end).
-    fn m2l(&self, lt: &LocalTables, nodes: &[usize], center: [f64; 3], local: &mut [[f64; 3]], s: &mut M2lScratch) {
+    pub(super) fn m2l(&self, lt: &LocalTables, nodes: &[usize], center: [f64; 3], local: &mut [[f64; 3]], s: &mut M2lScratch) {
         #[cfg(target_arch = "x86_64")]
         {
             if crate::biot_savart::has_avx512() {
@@ -221,7 +222,7 @@ impl Tree {
                 return;
             }
         }
-        m2l_generic(self, lt, nodes, center, local, s);
+        m2l_generic::<false>(self, lt, nodes, center, local, s);
     }
 }
 
@@ -260,12 +261,12 @@ unsafe fn m2l_avx512(
     local: &mut [[f64; 3]],
     s: &mut M2lScratch,
 ) {
-    m2l_generic(tree, lt, nodes, center, local, s);
+    m2l_generic::<true>(tree, lt, nodes, center, local, s);
 }
 
 /// Lane-array implementation of [`Tree::m2l`] (fixed-length loops the compiler vectorizes).
 #[inline(always)]
-fn m2l_generic(
+fn m2l_generic<const F: bool>(
     tree: &Tree,
     lt: &LocalTables,
     nodes: &[usize],
@@ -312,9 +313,9 @@ fn m2l_generic(
             let (ax2, ay2, az2) = (a[x2], a[y2], a[z2]);
             let row = &mut a[i];
             for l in 0..LANES {
-                let s1 = r[0][l] * ax1[l] + r[1][l] * ay1[l] + r[2][l] * az1[l];
+                let s1 = fma::<F>(r[0][l], ax1[l], fma::<F>(r[1][l], ay1[l], r[2][l] * az1[l]));
                 let s2 = ax2[l] + ay2[l] + az2[l];
-                row[l] = inv_r2[l] * (c1 * s1 - c2 * s2);
+                row[l] = inv_r2[l] * fma::<F>(c1, s1, -(c2 * s2));
             }
         }
         for (m, gm) in s.g.iter_mut().enumerate() {
@@ -336,9 +337,12 @@ fn m2l_generic(
             for &(_, k, m, coef) in &lt.m2l[q..q + n as usize] {
                 let (gm, v) = (&s.g[m as usize], &s.mk[k as usize]);
                 for l in 0..LANES {
-                    u[0][l] += coef * (gm[1][l] * v[2][l] - gm[2][l] * v[1][l]);
-                    u[1][l] += coef * (gm[2][l] * v[0][l] - gm[0][l] * v[2][l]);
-                    u[2][l] += coef * (gm[0][l] * v[1][l] - gm[1][l] * v[0][l]);
+                    let x = fma::<F>(gm[1][l], v[2][l], -(gm[2][l] * v[1][l]));
+                    let y = fma::<F>(gm[2][l], v[0][l], -(gm[0][l] * v[2][l]));
+                    let z = fma::<F>(gm[0][l], v[1][l], -(gm[1][l] * v[0][l]));
+                    u[0][l] = fma::<F>(coef, x, u[0][l]);
+                    u[1][l] = fma::<F>(coef, y, u[1][l]);
+                    u[2][l] = fma::<F>(coef, z, u[2][l]);
                 }
             }
             *acc = u;
@@ -411,8 +415,9 @@ fn visit(
     let Some([c0, c1]) = tn.children else {
         let b = &ctx.batches[ctx.ids[tn.range.start]];
         let loc = has_local.then_some(local.as_slice());
-        out[0] = tree.evaluate_batch(ctx.targets, b, &list, loc, ctx.eps, scratch);
-        return 0;
+        let (r, n_m2l) = tree.evaluate_batch(ctx.targets, b, &list, loc, ctx.eps, scratch);
+        out[0] = r;
+        return n_m2l;
     };
     let t = &tree.tables;
     let mut deferred = Vec::with_capacity(list.len());

@@ -5,7 +5,7 @@ use super::build::{
     M2L_TRUNC_SHARE,
     N_SAMPLE, Node, REG_BUDGET, ROUND0_STRIDE, Reg, TRUNC_BUDGET, Tree, dist2, norm,
 };
-use super::dual::{M2lScratch, l2p};
+use super::dual::{LocalTables, M2lScratch, l2p};
 use super::far::far_field;
 use super::tables::Tables;
 use super::{FOUR_PI, TreecodeStats};
@@ -199,9 +199,11 @@ impl Tree {
         scale * self.reg.bound(rho_min) <= eps_r
     }
 
-    /// Velocity at the batch `b`: the local expansion `local` about the batch centre (if
-    /// any), then the source nodes `start` and their descendants, expansions for the accepted
-    /// ones and direct sums over the leaves that are not.
+    /// Velocity at the batch `b`: the source nodes `start` and their descendants, as a local
+    /// expansion about the batch centre (M2L, added to the inherited `local`, if any) where
+    /// [`Tree::accept_local`] allows, else as point evaluations of their expansions where
+    /// [`Tree::accept`] allows, else opened, down to direct sums over leaves. Returns the
+    /// batch result and the number of M2L translations.
     pub(super) fn evaluate_batch(
         &self,
         targets: &Points,
@@ -210,7 +212,7 @@ impl Tree {
         local: Option<&[[f64; 3]]>,
         eps: (f64, f64),
         scratch: &mut Scratch,
-    ) -> (TargetLanes, usize, usize) {
+    ) -> ((TargetLanes, usize, usize), usize) {
         let mut p = [[0.0; LANES]; 3];
         for l in 0..LANES {
             let t = b.idx[l.min(b.idx.len() - 1)];
@@ -219,16 +221,16 @@ impl Tree {
             p[2][l] = targets.z[t];
         }
         let mut acc = [[0.0; LANES]; 3];
-        if let Some(local) = local {
-            l2p(&self.tables, local, b.center, &p, &mut acc);
-        }
         scratch.far.clear();
         scratch.near.clear();
+        scratch.local_nodes.clear();
         scratch.stack.clear();
         scratch.stack.extend(start.iter().rev());
         while let Some(ni) = scratch.stack.pop() {
             let node = &self.nodes[ni];
-            if self.accept(node, b, eps) {
+            if self.accept_local(node, b.center, b.radius, eps) {
+                scratch.local_nodes.push(ni);
+            } else if self.accept(node, b, eps) {
                 scratch.far.push(ni);
             } else if let Some([c0, c1]) = node.children {
                 scratch.stack.push(c1);
@@ -240,11 +242,23 @@ impl Tree {
                 }
             }
         }
+        let n_m2l = scratch.local_nodes.len();
+        if n_m2l > 0 {
+            let mut l = match local {
+                Some(l) => l.to_vec(),
+                None => vec![[0.0; 3]; self.tables.n_m],
+            };
+            let lt = &scratch.lt;
+            self.m2l(lt, &scratch.local_nodes, b.center, &mut l, &mut scratch.m2l);
+            l2p(&self.tables, &l, b.center, &p, &mut acc);
+        } else if let Some(local) = local {
+            l2p(&self.tables, local, b.center, &p, &mut acc);
+        }
         let n_far = scratch.far.len();
         let n_near = scratch.near.iter().map(|r| r.len()).sum::<usize>();
         far_field(self, &scratch.far, &p, &mut acc, &mut scratch.a);
         self.prep.accumulate(&scratch.near, &p, &mut acc);
-        (acc, n_far, n_near)
+        ((acc, n_far, n_near), n_m2l)
     }
 }
 
@@ -330,7 +344,11 @@ pub(super) struct Scratch {
     far: Vec<usize>,
     near: Vec<Range<usize>>,
     stack: Vec<usize>,
+    /// Source nodes accepted for a local expansion at the batch.
+    local_nodes: Vec<usize>,
     pub(super) m2l: M2lScratch,
+    /// Index tables of the local expansions.
+    pub(super) lt: LocalTables,
 }
 
 impl Scratch {
@@ -340,7 +358,9 @@ impl Scratch {
             far: Vec::new(),
             near: Vec::new(),
             stack: Vec::new(),
+            local_nodes: Vec::new(),
             m2l: M2lScratch::new(t),
+            lt: LocalTables::new(t),
         }
     }
 }

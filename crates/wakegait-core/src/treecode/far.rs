@@ -41,7 +41,7 @@ unsafe fn far_field_avx512(
 
 /// a·b + c, fused when the target has FMA (`F`), else plain.
 #[inline(always)]
-fn fma<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
+pub(super) fn fma<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
     if F { a.mul_add(b, c) } else { a * b + c }
 }
 
