@@ -6,11 +6,25 @@
 //! `cargo run --release -p wakegait-cli --example field_treecode [-- max_rows]`
 //!
 //! `max_rows` (default 1235, i.e. 100 075 segments × 10⁶ points) drops the larger rows.
+//! "tree CPU" is the process's user + system time over the treecode call (all threads, from
+//! `/proc/self/stat` at 100 ticks/s, Linux; "n/a" elsewhere): on a machine shared with other
+//! jobs it shows the work where the wall time shows the load.
 
 use std::time::Instant;
 
 use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity};
 use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
+
+/// User + system CPU time of this process \[s\] (all threads), if `/proc/self/stat` is there.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which is in parentheses and may contain spaces).
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // utime and stime are fields 14 and 15 of the whole line, 12 and 13 after the name.
+    let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
 
 fn main() {
     let max_rows: usize = std::env::args()
@@ -19,9 +33,9 @@ fn main() {
         .unwrap_or(1235);
     let core = CoreModel::LambOseen { radius: 0.01 };
     println!(
-        "| segments N_s | grid points N_t | tree [s] | tree / (N log₂ N) [ns] | direct (scaled from 1 %) [s] | speed-up | max error / max \\|u\\| (1 % subset) | near / target | far / target | M2L |"
+        "| segments N_s | grid points N_t | tree [s] | tree CPU [s] | tree / (N log₂ N) [ns] | direct (scaled from 1 %) [s] | speed-up | max error / max \\|u\\| (1 % subset) | near / target | far / target | M2L |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (rows, side) in [(155, 50), (309, 63), (618, 79), (1235, 100)] {
         if rows > max_rows {
             continue;
@@ -49,10 +63,15 @@ fn main() {
         }
         let n = targets.len();
         let mut tree = vec![[0.0; 3]; n];
+        let cpu0 = cpu_seconds();
         let t = Instant::now();
         let st =
             induced_velocity_treecode(&segs, &targets, core, &TreecodeParams::default(), &mut tree);
         let t_tree = t.elapsed().as_secs_f64();
+        let cpu = match (cpu0, cpu_seconds()) {
+            (Some(a), Some(b)) => format!("{:.1}", b - a),
+            _ => "n/a".to_string(),
+        };
         let mut subset = Points::default();
         let idx: Vec<usize> = (0..n).step_by(100).collect();
         for &i in &idx {
@@ -71,10 +90,11 @@ fn main() {
             .fold(0.0, f64::max);
         let big_n = (segs.len() + n) as f64;
         println!(
-            "| {} | {} | {:.2} | {:.0} | {:.1} | {:.0}× | {:.1e} | {:.0} | {:.0} | {:.2e} |",
+            "| {} | {} | {:.2} | {} | {:.0} | {:.1} | {:.0}× | {:.1e} | {:.0} | {:.0} | {:.2e} |",
             segs.len(),
             n,
             t_tree,
+            cpu,
             t_tree / (big_n * big_n.log2()) * 1e9,
             t_direct,
             t_direct / t_tree,

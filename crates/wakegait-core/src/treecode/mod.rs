@@ -33,8 +33,35 @@
 //! axis down to `leaf_size` segments (coincident midpoints stay in one leaf). A node stores its
 //! box centre c (the expansion centre), its radius r_n (largest distance from c to an end point,
 //! so the ball contains the whole segments), S = Σ|Γ|ℓ, and the cone (axis, half-angle β)
-//! containing its segments' line directions. Targets are grouped spatially in batches of 8
-//! (one SIMD vector) with centre c_b and radius r_b.
+//! containing its segments' line directions, and r_⊥, the largest distance of an end point
+//! from the cone's axis line through c. Targets are grouped spatially in batches of 8 (one SIMD
+//! vector) with centre c_b and radius r_b; a binary *target tree* over the spatially ordered
+//! batches (index halving, each node's ball enclosing its children's balls) groups them further
+//! (module `dual`).
+//!
+//! # Dual traversal and local expansions
+//!
+//! Each target node T (centre c_T, radius r_T) receives a list of candidate source nodes from
+//! its parent and a local expansion (a degree-p Taylor polynomial about c_T):
+//!
+//! u(c_T + y) = Σ_{|j|≤p} L_j y^j,
+//! L_j = −(1/4π) (−1)^{|j|} Σ_{|k|≤p−|j|} C(k+j, j) G_{k+j}(R₀) × M_k,
+//! G_m = ((m₁+1) a_{m+e₁}, (m₂+1) a_{m+e₂}, (m₃+1) a_{m+e₃}),  R₀ = c_T − c,
+//!
+//! (M2L; C(k+j, j) = Π C(kᵢ+jᵢ, jᵢ)), which is exactly the degree-p Taylor polynomial of
+//! ∇φ(R₀ + w) in w = y − d, |w| ≤ r_n + r_T (Greengard & Rokhlin 1987 for the scheme;
+//! Cartesian form as in Lindsay & Krasny 2001). A candidate whose test 1–3 below passes with
+//! the local-expansion truncation (θ_m = (r_n + r_T)/|R₀| ≤ θ and
+//! S (p+2) θ_m^{p+1} / (4π |R₀|² (1−θ_m)²) ≤ 0.3 · tol · U_ref, criterion 3 with the ball of T)
+//! is translated into T's local expansion (8 source nodes per SIMD vector); otherwise it is
+//! opened if it is larger than T, else passed down to T's children. Local expansions are
+//! shifted to the children exactly (L2L: L'_i = Σ_{j≥i} C(j, i) δ^{j−i} L_j). At a batch the
+//! remaining candidates are, in this order of preference, translated (M2L about the batch
+//! centre), evaluated by their expansion at the 8 targets (tests 1–3 below), opened, or summed
+//! directly (leaves); then the local polynomial is evaluated at the targets (L2P). The share 0.3
+//! of the truncation budget for M2L is calibrated: the local estimate is less pessimistic than
+//! the point estimate (with the full budget the grid of `field_treecode`, 155 rows, gave 1.2e-4
+//! of its max |u| at tol 1e-4; with 0.3 8.2e-5; without M2L 5.0e-5).
 //!
 //! # Acceptance criterion (error-controlled) and near field
 //!
@@ -49,8 +76,15 @@
 //!    |u_reg − u_sing| = (1 − g(ρ)) |u_sing| ≤ |Γ| ℓ ρ (1 − g(ρ)) / (4π D³) (because
 //!    |cos θ1 − cos θ2| = ∫ ρ²/r³ ds ≤ ℓρ²/D³), so the node's error is at most
 //!    S · sup_{ρ≥ρ_min} ρ(1 − g(ρ)) / (4π D³) ≤ 0.03 · tol · U_ref, where ρ_min is a lower
-//!    bound of the distance from the batch to the segments' (infinite) lines, from the direction
-//!    cone. sup ρ(1 − g) is 0.43 r_c (Lamb–Oseen) or 0.40 r_c (Vatistas) when nothing is known.
+//!    bound of the distance from the batch to the segments' (infinite) lines, the larger of
+//!    (a) the direction-cone bound D_c sin(φ − β − asin(r_b/|c − c_b|)) − r_n (φ: angle of
+//!    c_b − c to the cone axis a) and (b) the line-offset bound
+//!    |w_⊥| − r_b − r_⊥ − 2 sin(β/2) (|w| + r_b + r_n), w = c_b − c, w_⊥ its part normal to a
+//!    (every line passes through an end point within r_⊥ of the axis line and its direction t
+//!    has |t − a| ≤ 2 sin(β/2), so |(x − e) × t| ≥ |(x − e)_⊥| − |x − e| |t − a|); (b) is the
+//!    sharper one for nodes elongated along their lines (rows of spanwise or streamwise wake
+//!    edges). sup ρ(1 − g) is 0.43 r_c (Lamb–Oseen) or 0.40 r_c (Vatistas) when nothing is
+//!    known.
 //!
 //! Otherwise the node is opened; the segments of opened leaves are summed directly with the
 //! regularized SIMD kernel of [`crate::biot_savart`].
@@ -69,7 +103,8 @@
 //! max_targets |u_tree − u_direct| ≤ tolerance · max_targets |u_direct|.
 //!
 //! U_ref is a lower bound of max |u_direct|, raised in two deterministic rounds: first the
-//! exact maximum over 64 sampled targets; then every 8th batch is evaluated with that scale and
+//! exact maximum over 64 sampled targets; then every 8th batch is evaluated (with its own
+//! target tree) with that scale and
 //! U_ref becomes max(U_ref, max |u_tree|/(1 + tol)) over those batches, which is used for all
 //! other batches. The per-node estimates are conservative but their sum over the far nodes is
 //! not bounded, so the contract is a calibrated heuristic, not a theorem: on random segment
@@ -81,13 +116,24 @@
 //!
 //! # Cost and determinism
 //!
-//! Building the tree is O(N log N) (serial); evaluation is O(M log N) for M targets (parallel
-//! over batches with rayon), plus the near field, which is constant per target for a fixed
-//! segment density. The result for each target is a fixed-order sum (far nodes in traversal
-//! order, then near segments in tree order) that depends on the batches and the tree only, never
-//! on the number of threads (bitwise).
+//! Building the source tree is O(N log N) (serial median splits), the target batches O(M log M);
+//! evaluation is O((N + M) log(N + M)) for a fixed density of segments and targets: the far
+//! field per target is a bounded number of local-expansion levels and point evaluations, plus
+//! the near field, which is constant per target. The traversal forks with `rayon::join` at
+//! target nodes above 64 batches. The result for each target is a fixed-order sum (the local
+//! polynomial, then point evaluations in traversal order, then near segments in tree order)
+//! whose terms depend on the two trees only, never on the number of threads (bitwise; tested in
+//! tests/treecode.rs and tests/treecode_grid.rs).
 //!
-//! References: Barnes & Hut (1986), *Nature* 324, 446; Lindsay & Krasny (2001), *J. Comput.
+//! Measured on the wake-sheet grid of `examples/field_treecode.rs` (100 075 segments, 10⁶
+//! targets, r_c = 1 cm, tol 1e-4): see README "Treecode (measured)". Profile of that case
+//! (perf, 50 098 segments × 493 039 targets): M2L 34 %, near field (f64 direct kernel) 25 %,
+//! point evaluations 12 %, traversal and acceptance tests 20 %. With the singular kernel the
+//! same case takes 2.6× less CPU time (near field 304 instead of 1230 interactions per
+//! target): the regularization test 3 is what keeps most of a wake's neighbourhood direct.
+//!
+//! References: Barnes & Hut (1986), *Nature* 324, 446; Greengard & Rokhlin (1987), *J. Comput.
+//! Phys.* 73, 325 (local expansions, translations); Lindsay & Krasny (2001), *J. Comput.
 //! Phys.* 172, 879 (Cartesian Taylor treecode for vortex sheets); DESIGN.md §6.
 //!
 //! Units: positions \[m\], circulation [m²/s], velocity \[m/s\].
