@@ -60,11 +60,11 @@ fn time_case(text: &str, reps: usize) -> Result<f64, Failure> {
     let mut err = None;
     let t = best_of(reps, || {
         if let Err(e) = simulate(&case.params, &mut |_| {}) {
-            err = Some(e.to_string());
+            err = Some(e);
         }
     });
     match err {
-        Some(e) => Err(Failure::Run(e)),
+        Some(e) => Err(Failure::simulation("bench case")(e)),
         None => Ok(t),
     }
 }
@@ -83,7 +83,7 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
-        .map_err(|e| Failure::Run(e.to_string()))?;
+        .map_err(Failure::step("thread pool"))?;
     let t1 = one.install(|| best_of(reps, || induced_velocity(&segs, &pts, core, &mut out)));
     let tn = best_of(reps, || induced_velocity(&segs, &pts, core, &mut out));
     let t1_f32 =
@@ -186,10 +186,15 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         "40 elements, 100 steps/cycle, 3 cycles",
         format!("{:.1} ms", t * 1e3),
     );
-    // One design evaluation on the free wake with the defaults every case file gets (RK4,
-    // δ = 500, T/50, f32, mirror, rows older than a cycle frozen), and with AB2.
+    // One design evaluation on the free wake with the defaults every case file gets (RK4 with
+    // the extrapolated far wake, δ = 500, T/50, f32, mirror, rows older than a cycle frozen),
+    // with every stage summed in full, and with AB2.
     for (label, extra) in [
-        ("defaults (RK4)", ""),
+        ("defaults (RK4, extrapolated far wake)", ""),
+        (
+            "defaults but every RK4 stage summed in full",
+            "far_wake = \"every-stage\"\n",
+        ),
         ("defaults but AB2", "integrator = \"adams-bashforth2\"\n"),
     ] {
         let t = time_case(&paper_case_with(40, 100, 3, "free", extra), 1)?;
