@@ -52,7 +52,7 @@ impl LocalTables {
                 if nj + nk <= t.p {
                     let m = [j[0] + k[0], j[1] + k[1], j[2] + k[2]];
                     let c: f64 = (0..3).map(|e| binom(m[e], j[e])).product();
-                    let sign = if nj % 2 == 0 { 1.0 } else { -1.0 };
+                    let sign = if nj.is_multiple_of(2) { 1.0 } else { -1.0 };
                     m2l.push((ji as u16, ki as u16, idx(m) as u16, -sign * c / FOUR_PI));
                     m2l_count[ji] += 1;
                 }
@@ -109,7 +109,13 @@ impl TargetTree {
         Self { nodes }
     }
 
-    fn build(nodes: &mut Vec<TNode>, batches: &[Batch], ids: &[usize], s: usize, e: usize) -> usize {
+    fn build(
+        nodes: &mut Vec<TNode>,
+        batches: &[Batch],
+        ids: &[usize],
+        s: usize,
+        e: usize,
+    ) -> usize {
         let me = nodes.len();
         if e - s == 1 {
             let b = &batches[ids[s]];
@@ -208,12 +214,27 @@ impl Tree {
             vec![0]
         };
         let mut scratch = Scratch::new(&self.tables);
-        visit(&ctx, 0, roots, vec![[0.0; 3]; n_m], false, out, &mut scratch)
+        visit(
+            &ctx,
+            0,
+            roots,
+            vec![[0.0; 3]; n_m],
+            false,
+            out,
+            &mut scratch,
+        )
     }
 
     /// Adds to `local` (about `center`) the local expansions of the source nodes `nodes`,
     /// eight at a time (one node per SIMD lane; lanes summed in a fixed order at the end).
-    pub(super) fn m2l(&self, lt: &LocalTables, nodes: &[usize], center: [f64; 3], local: &mut [[f64; 3]], s: &mut M2lScratch) {
+    pub(super) fn m2l(
+        &self,
+        lt: &LocalTables,
+        nodes: &[usize],
+        center: [f64; 3],
+        local: &mut [[f64; 3]],
+        s: &mut M2lScratch,
+    ) {
         #[cfg(target_arch = "x86_64")]
         {
             if crate::biot_savart::has_avx512() {
@@ -372,7 +393,13 @@ fn l2l(t: &Tables, lt: &LocalTables, parent: &[[f64; 3]], delta: [f64; 3]) -> Ve
 }
 
 /// Adds Σ_j L_j (x − c)^j at the 8 lanes `p` to `acc`.
-pub(super) fn l2p(t: &Tables, local: &[[f64; 3]], c: [f64; 3], p: &TargetLanes, acc: &mut TargetLanes) {
+pub(super) fn l2p(
+    t: &Tables,
+    local: &[[f64; 3]],
+    c: [f64; 3],
+    p: &TargetLanes,
+    acc: &mut TargetLanes,
+) {
     let mut pw = [[[1.0; LANES]; 3]; super::MAX_ORDER + 1];
     for n in 1..=t.p {
         for e in 0..3 {
@@ -442,7 +469,11 @@ fn visit(
     }
     let child_local = |c: usize| {
         let cc = ctx.tt.nodes[c].center;
-        let d = [cc[0] - tn.center[0], cc[1] - tn.center[1], cc[2] - tn.center[2]];
+        let d = [
+            cc[0] - tn.center[0],
+            cc[1] - tn.center[1],
+            cc[2] - tn.center[2],
+        ];
         if has_local {
             l2l(t, ctx.lt, &local, d)
         } else {
@@ -491,7 +522,10 @@ mod tests {
     fn rel(a: &TargetLanes, b: &TargetLanes) -> f64 {
         let (mut e, mut m): (f64, f64) = (0.0, 0.0);
         for l in 0..LANES {
-            let d = (0..3).map(|i| (a[i][l] - b[i][l]).powi(2)).sum::<f64>().sqrt();
+            let d = (0..3)
+                .map(|i| (a[i][l] - b[i][l]).powi(2))
+                .sum::<f64>()
+                .sqrt();
             let n = (0..3).map(|i| b[i][l].powi(2)).sum::<f64>().sqrt();
             e = e.max(d);
             m = m.max(n);
@@ -514,7 +548,10 @@ mod tests {
         let mut s = M2lScratch::new(t);
         tree.m2l(&lt, &nodes, c, &mut local, &mut s);
         let (local, centre) = match shift {
-            Some(d) => (l2l(t, &lt, &local, d), [c[0] + d[0], c[1] + d[1], c[2] + d[2]]),
+            Some(d) => (
+                l2l(t, &lt, &local, d),
+                [c[0] + d[0], c[1] + d[1], c[2] + d[2]],
+            ),
             None => (local, c),
         };
         let p = lanes_about(centre);
@@ -537,7 +574,10 @@ mod tests {
         let (e4, e8) = (rel(&l4, &p4), rel(&l8, &p8));
         assert!(e4 < 0.24f64.powi(5), "order 4: {e4:e}");
         assert!(e8 < 0.24f64.powi(9), "order 8: {e8:e}");
-        assert!(e8 < 0.05 * e4, "no convergence with the order: {e4:e} → {e8:e}");
+        assert!(
+            e8 < 0.05 * e4,
+            "no convergence with the order: {e4:e} → {e8:e}"
+        );
     }
 
     #[test]

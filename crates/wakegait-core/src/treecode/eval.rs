@@ -2,8 +2,8 @@
 //! parent module for the criterion and the accuracy contract).
 
 use super::build::{
-    M2L_TRUNC_SHARE,
-    N_SAMPLE, Node, REG_BUDGET, ROUND0_STRIDE, Reg, TRUNC_BUDGET, Tree, dist2, norm,
+    M2L_TRUNC_SHARE, N_SAMPLE, Node, REG_BUDGET, ROUND0_STRIDE, Reg, TRUNC_BUDGET, Tree, dist2,
+    norm,
 };
 use super::dual::{LocalTables, M2lScratch, l2p};
 use super::far::far_field;

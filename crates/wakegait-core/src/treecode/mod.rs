@@ -109,7 +109,8 @@
 //! other batches. The per-node estimates are conservative but their sum over the far nodes is
 //! not bounded, so the contract is a calibrated heuristic, not a theorem: on random segment
 //! clouds and the flapping-wake sheet (tests/treecode.rs, `calibration_table`) the measured
-//! error stays 3–50× below the tolerance for 1e-2 ≥ tol ≥ 1e-6. The order p is chosen from the
+//! error stays 3–50× below the tolerance for 1e-2 ≥ tol ≥ 1e-6, and on a field grid around
+//! the sheet with the local expansions (tests/treecode_grid.rs) 0.07–0.20 of it. The order p is chosen from the
 //! tolerance for speed (3, 4, 5, 7, 9 for tol ≥ 1e-3, 1e-5, 1e-7, 1e-9, below) and is also the
 //! lowest order accepted (order 2 at tol 1e-6 gave 1.9× the tolerance: with fewer terms the
 //! per-node estimates add up); `order` (higher) and `theta` can be set explicitly.
@@ -128,9 +129,10 @@
 //! Measured on the wake-sheet grid of `examples/field_treecode.rs` (100 075 segments, 10⁶
 //! targets, r_c = 1 cm, tol 1e-4): see README "Treecode (measured)". Profile of that case
 //! (perf, 50 098 segments × 493 039 targets): M2L 34 %, near field (f64 direct kernel) 25 %,
-//! point evaluations 12 %, traversal and acceptance tests 20 %. With the singular kernel the
-//! same case takes 2.6× less CPU time (near field 304 instead of 1230 interactions per
-//! target): the regularization test 3 is what keeps most of a wake's neighbourhood direct.
+//! point evaluations 12 %, traversal and acceptance tests 20 %. With the singular kernel a
+//! similar case (48 640 segments × 493 039 targets, before the batch-level M2L) took 2.6× less
+//! CPU time (near field 304 instead of 1276 interactions per target): the regularization test
+//! 3 is what keeps most of a wake's neighbourhood direct.
 //!
 //! References: Barnes & Hut (1986), *Nature* 324, 446; Greengard & Rokhlin (1987), *J. Comput.
 //! Phys.* 73, 325 (local expansions, translations); Lindsay & Krasny (2001), *J. Comput.
