@@ -33,7 +33,7 @@ pub(super) struct Node {
     pub(super) children: Option<[usize; 2]>,
 }
 
-/// How the far-field error of a node is bounded (see [`Tree::accept`]).
+/// How the far-field error of a node is bounded (see `Tree::classify`).
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Reg {
     None,

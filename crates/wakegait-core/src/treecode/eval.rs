@@ -97,32 +97,46 @@ impl Tree {
         stats
     }
 
-    /// Acceptance test of node `node` for batch `b` with absolute error budget `eps` \[m/s\]:
+    /// How node `node` enters batch `b`: [`Use::Local`] if [`Tree::accept_local`] accepts it
+    /// about the batch centre, else [`Use::Point`] if the point-evaluation test accepts it,
+    /// else [`Use::Open`] (the regularization test is the same for both, done once).
+    ///
+    /// Point-evaluation test of node `node` for batch `b` with absolute error budget `eps` \[m/s\]:
     /// * r_n ≤ θ·D_c, D_c = |c_n − c_b| − r_b (every target at least r_n/θ from the centre);
     /// * truncation estimate S (p+2) θ_e^{p+1} / (4π D_c² (1 − θ_e)²) ≤ eps, θ_e = r_n/D_c,
     ///   S = Σ|Γ|ℓ (Legendre bound of the remainder of the degree-p expansion of ∇(1/r));
     /// * regularization bound S · sup_{ρ≥ρ_min} ρ(1 − g(ρ)) / (4π D³) ≤ eps, D = D_c − r_n,
-    ///   with ρ_min ≥ D_c sin(φ − β − asin(r_b/|c_n − c_b|)) − r_n the smallest distance from a
-    ///   target to a segment line (φ: angle between c_b − c_n and the node's direction cone of
-    ///   half-angle β).
-    fn accept(&self, node: &Node, b: &Batch, eps: (f64, f64)) -> bool {
+    ///   with ρ_min a lower bound of the distance from a target to a segment line (the larger of
+    ///   the direction-cone and the line-offset bounds of the module docs).
+    fn classify(&self, node: &Node, b: &Batch, eps: (f64, f64)) -> Use {
         let w = [
             b.center[0] - node.center[0],
             b.center[1] - node.center[1],
             b.center[2] - node.center[2],
         ];
         let d = norm(w);
+        let rw = node.radius + b.radius;
         let dc = d - b.radius;
-        if !(node.radius <= self.theta * dc) {
-            return false;
+        let found = if rw <= self.theta * d
+            && self.truncation_ok(node.strength, rw / d, d, M2L_TRUNC_SHARE * eps.0)
+        {
+            Use::Local
+        } else if node.radius <= self.theta * dc
+            && self.truncation_ok(node.strength, node.radius / dc, dc, eps.0)
+        {
+            Use::Point
+        } else {
+            return Use::Open;
+        };
+        if self.regularization_ok(node, w, b.radius, eps.1) {
+            found
+        } else {
+            Use::Open
         }
-        // Every target is at least D_c from the expansion centre, |d| ≤ r_n.
-        self.truncation_ok(node.strength, node.radius / dc, dc, eps.0)
-            && self.regularization_ok(node, w, b.radius, eps.1)
     }
 
     /// Acceptance of node `node` for a local expansion about `center` valid in the ball of
-    /// radius `radius` (M2L, see the module docs): the same tests as [`Tree::accept`] with the
+    /// radius `radius` (M2L, see the module docs): the same tests as the point evaluation ([`Tree::classify`]) with the
     /// truncation of the degree-p Taylor polynomial in w = y − d, |w| ≤ r_n + r_T at distance
     /// |c_T − c_n|: θ_m = (r_n + r_T)/|c_T − c_n| ≤ θ and
     /// S (p+2) θ_m^{p+1} / (4π |c_T − c_n|² (1 − θ_m)²) ≤ eps.
@@ -155,7 +169,7 @@ impl Tree {
         trunc <= eps
     }
 
-    /// Regularization bound for targets in the ball (c_n + w, `radius`) (see [`Tree::accept`]).
+    /// Regularization bound for targets in the ball (c_n + w, `radius`) (see [`Tree::classify`]).
     fn regularization_ok(&self, node: &Node, w: [f64; 3], radius: f64, eps_r: f64) -> bool {
         let d = norm(w);
         let dc = d - radius;
@@ -202,7 +216,7 @@ impl Tree {
     /// Velocity at the batch `b`: the source nodes `start` and their descendants, as a local
     /// expansion about the batch centre (M2L, added to the inherited `local`, if any) where
     /// [`Tree::accept_local`] allows, else as point evaluations of their expansions where
-    /// [`Tree::accept`] allows, else opened, down to direct sums over leaves. Returns the
+    /// the point-evaluation test allows ([`Tree::classify`]), else opened, down to direct sums over leaves. Returns the
     /// batch result and the number of M2L translations.
     pub(super) fn evaluate_batch(
         &self,
@@ -228,9 +242,10 @@ impl Tree {
         scratch.stack.extend(start.iter().rev());
         while let Some(ni) = scratch.stack.pop() {
             let node = &self.nodes[ni];
-            if self.accept_local(node, b.center, b.radius, eps) {
+            let how = self.classify(node, b, eps);
+            if let Use::Local = how {
                 scratch.local_nodes.push(ni);
-            } else if self.accept(node, b, eps) {
+            } else if let Use::Point = how {
                 scratch.far.push(ni);
             } else if let Some([c0, c1]) = node.children {
                 scratch.stack.push(c1);
@@ -260,6 +275,16 @@ impl Tree {
         self.prep.accumulate(&scratch.near, &p, &mut acc);
         ((acc, n_far, n_near), n_m2l)
     }
+}
+
+/// How a source node enters a batch's velocity.
+enum Use {
+    /// Translated into the batch's local expansion (M2L).
+    Local,
+    /// Its expansion evaluated at the batch's targets.
+    Point,
+    /// Opened (children, or direct sum for a leaf).
+    Open,
 }
 
 /// A batch of up to [`LANES`] targets.

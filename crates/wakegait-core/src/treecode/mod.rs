@@ -67,7 +67,7 @@
 //!
 //! A node is evaluated by its expansion for a whole batch when, with D_c = |c − c_b| − r_b
 //! (smallest target distance from c), θ_e = r_n/D_c and D = D_c − r_n (smallest distance to a
-//! segment), all of these hold (see `Tree::accept`):
+//! segment), all of these hold (see `Tree::classify`):
 //!
 //! 1. θ_e ≤ θ (default 0.75; the series converges for θ_e < 1);
 //! 2. truncation: S (p+2) θ_e^{p+1} / (4π D_c² (1−θ_e)²) ≤ 1.0 · tol · U_ref — the Legendre
@@ -209,7 +209,7 @@ impl TreecodeParams {
 }
 
 /// (p, θ) for a tolerance: the cheapest order measured on the wake sheet (benches/kernels.rs);
-/// the accuracy itself is controlled by the error estimates of [`Tree::accept`], θ only caps
+/// the accuracy itself is controlled by the error estimates of `Tree::classify`, θ only caps
 /// the opening ratio.
 fn auto_order_theta(tol: f64) -> (usize, f64) {
     const TABLE: [(f64, usize); 4] = [(1e-3, 3), (1e-5, 4), (1e-7, 5), (1e-9, 7)];
@@ -243,7 +243,9 @@ pub enum Summation {
 /// Interaction count n_segments · n_targets above which the treecode (default parameters) beats
 /// the direct sum: measured on a wake moving itself (benches/kernels.rs, 2 threads, AVX-512),
 /// break-even near 8e6 (4009 segments × 2005 targets: direct and tree both 12 ms); the tree
-/// wins 1.2× at 3.2e7 and 2.7× at 5.1e8 (32035 × 16018).
+/// wins 1.2× at 3.2e7 and 2.7× at 5.1e8 (32035 × 16018). Re-measured with the dual traversal
+/// (README "Treecode (measured)", loaded machine): direct/tree 0.99 at 2.0e6, 0.82 at 8.0e6,
+/// 1.47 at 3.2e7, 2.87 at 5.1e8: the same break-even within the noise.
 pub const AUTO_MIN_INTERACTIONS: f64 = 1e7;
 
 impl Default for Summation {
