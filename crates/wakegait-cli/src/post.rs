@@ -3,17 +3,22 @@
 //! Physics comes from the core (`field`, `isosurface`, `metrics`); this module only chooses
 //! what to compute for the figures and writes the files.
 //!
-//! Vorticity is the Gaussian-smoothed filament closed form with σ = each segment's own core
-//! radius (the vorticity of the Lamb–Oseen core the velocity uses, grown with the segment's age
-//! when the wake's cores grow; [`Snapshot::lattice`]), on a grid around the wake of the last
-//! cycle and the wing. Section arrows use the same segments and cores.
+//! Vorticity is built by the core's [`vorticity_field`] with the [`FieldParams`] that
+//! [`Snapshot::lattice`] returns with the lattice ([`FieldParams::for_core`]: the Gaussian-smoothed
+//! filament closed form with σ = each segment's own core radius, i.e. the vorticity of the
+//! Lamb–Oseen core the velocity uses, grown with the segment's age when the wake's cores grow;
+//! the core's default cutoff and floor), on a grid around the wake of the last cycle and the
+//! wing. Section arrows use the same segments and cores.
 
 use std::path::Path;
 
-use wakegait_core::biot_savart::{CoreModel, Points, Segments};
-use wakegait_core::field::{Grid, GridResolution, velocity_at_with, vorticity_on_grid_above};
-use wakegait_core::isosurface::{TriMesh, marching_cubes};
+use wakegait_core::biot_savart::{Points, Segments};
+use wakegait_core::field::isosurface::{TriMesh, marching_cubes};
+use wakegait_core::field::{
+    DEFAULT_CORE_RADIUS, FieldParams, Grid, GridResolution, velocity_at_with, vorticity_field,
+};
 use wakegait_core::kinematics::{V3, WingState};
+use wakegait_core::metrics::HalfStroke;
 use wakegait_core::simulation::{SimulationResult, Snapshot};
 use wakegait_core::treecode::induced_velocity_summed;
 use wakegait_core::wake::Wake;
@@ -36,10 +41,6 @@ pub const ISO_LEVELS: [(f64, [u8; 3], &str); 4] = [
     (-300.0, [31, 119, 180], "ω_x = −300 1/s"),
     (-100.0, [23, 190, 207], "ω_x = −100 1/s"),
 ];
-
-/// Contributions of a segment below this [1/s] are dropped from the vorticity grids (10⁻³ of
-/// the lowest iso-level; bounds the cost of wide, weak old cores).
-pub const VORTICITY_FLOOR: f64 = 0.1;
 
 /// |ω_x| [1/s] below which the `grid_*.vti` files store 0 (1 % of the lowest default
 /// iso-level, 100 1/s).
@@ -64,13 +65,14 @@ pub fn figure_phases(case: &Case) -> Vec<FigurePhase> {
     let spc = case.steps_per_cycle.min(steps);
     let first = steps - spc + 1;
     let kin = p.kinematics().ok();
-    let rate = |s: usize| -> f64 {
+    let tip_velocity = |s: usize| -> V3 {
         let t = s as f64 * p.solver.time_step;
         kin.as_ref()
             .and_then(|k| k.left_tip(t).ok())
-            .map(|(_, v)| v.z)
-            .unwrap_or(0.0)
+            .map(|(_, v)| v)
+            .unwrap_or_else(V3::zeros)
     };
+    let rate = |s: usize| tip_velocity(s).z;
     let steps_in: Vec<usize> = (first..=steps).collect();
     let by = |f: &dyn Fn(usize) -> f64| {
         steps_in
@@ -81,14 +83,15 @@ pub fn figure_phases(case: &Case) -> Vec<FigurePhase> {
     };
     let mid_down = by(&|s| -rate(s));
     let mid_up = by(&|s| rate(s));
-    // Bottom of the stroke: first step after mid-downstroke where the humerus starts rising.
+    // Bottom of the stroke: first step after mid-downstroke in the upstroke (the core's
+    // half-stroke rule, by the tip).
     let bottom = steps_in
         .iter()
         .copied()
         .cycle()
         .skip_while(|&s| s != mid_down)
         .take(spc)
-        .find(|&s| rate(s) >= 0.0)
+        .find(|&s| HalfStroke::of_tip_velocity(&tip_velocity(s)) == HalfStroke::Up)
         .unwrap_or(steps);
     let mut phases = vec![
         FigurePhase {
@@ -122,9 +125,10 @@ fn arr(v: &V3) -> [f64; 3] {
 }
 
 /// All segments of wing + wake at a snapshot, with the cores the velocity used (grown with
-/// age; [`Snapshot::lattice`]).
-fn lattice(s: &Snapshot, case: &Case) -> Segments {
-    s.lattice(&case.params.wake, case.params.solver.time_step).0
+/// age), and the field parameters of the figures (the core's defaults: Gaussian filaments,
+/// σ = each segment's own core, default cutoff and floor; [`Snapshot::lattice`]).
+fn lattice(s: &Snapshot, case: &Case) -> (Segments, FieldParams) {
+    s.lattice(&case.params.wake, case.params.solver.time_step)
 }
 
 /// Bounding box of the wake rows shed in the last `rows` steps and the wing.
@@ -151,12 +155,7 @@ fn wing_mesh(ws: &WingState, gamma: &[f64]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Ve
     let m = ws.edge_leading.len();
     let mut v: Vec<[f64; 3]> = ws.edge_leading.iter().map(arr).collect();
     v.extend(ws.edge_trailing.iter().map(arr));
-    let mut tris = vec![];
-    for i in 0..m - 1 {
-        let (a, b, c, d) = (i as u32, (i + 1) as u32, (m + i + 1) as u32, (m + i) as u32);
-        tris.push([a, b, c]);
-        tris.push([a, c, d]);
-    }
+    let tris = ws.element_quads().flat_map(split_quad).collect();
     let node: Vec<f64> = (0..m)
         .map(|j| {
             let l = if j > 0 { gamma[j - 1] } else { 0.0 };
@@ -172,22 +171,15 @@ fn wing_mesh(ws: &WingState, gamma: &[f64]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Ve
 
 /// The wake sheet as triangles with the ring circulation per vertex (mean of adjacent rings).
 fn wake_mesh(w: &Wake) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<f64>) {
-    let c = w.columns;
     let v: Vec<[f64; 3]> = w.points.iter().map(arr).collect();
     let mut tris = vec![];
     let mut acc = vec![0.0; v.len()];
     let mut cnt = vec![0.0; v.len()];
-    for r in 1..w.rows() {
-        for i in 0..c - 1 {
-            let (a, b) = ((r - 1) * c + i, r * c + i);
-            let idx = [a, a + 1, b + 1, b];
-            tris.push([idx[0] as u32, idx[1] as u32, idx[2] as u32]);
-            tris.push([idx[0] as u32, idx[2] as u32, idx[3] as u32]);
-            let g = w.row_circulation(r)[i];
-            for k in idx {
-                acc[k] += g;
-                cnt[k] += 1.0;
-            }
+    for (q, g) in w.ring_quads() {
+        tris.extend(split_quad(q));
+        for k in q {
+            acc[k] += g;
+            cnt[k] += 1.0;
         }
     }
     let vals = acc
@@ -196,6 +188,12 @@ fn wake_mesh(w: &Wake) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<f64>) {
         .map(|(a, n)| if *n > 0.0 { a / n } else { 0.0 })
         .collect();
     (v, tris, vals)
+}
+
+/// A quad (a, b, c, d) as the triangles (a, b, c) and (a, c, d).
+fn split_quad(q: [usize; 4]) -> [[u32; 3]; 2] {
+    let [a, b, c, d] = q.map(|k| k as u32);
+    [[a, b, c], [a, c, d]]
 }
 
 fn symmetric_range(v: &[f64]) -> f64 {
@@ -250,10 +248,6 @@ pub fn post_process(
     if case.output.vtk {
         std::fs::create_dir_all(&vtk).map_err(io(&vtk))?;
     }
-    let sigma = match case.params.wake.core {
-        CoreModel::LambOseen { radius } | CoreModel::Vatistas { radius } => radius,
-        CoreModel::None => 0.01,
-    };
     let c_mean = case.params.wing.mean_chord;
     let mut post = CasePost {
         iso_views: vec![],
@@ -268,12 +262,13 @@ pub fn post_process(
             continue;
         };
         stage(&format!("fields at {}", ph.label));
-        let segs = lattice(s, case);
+        let (segs, field) = lattice(s, case);
+        // Grid margin: 3 σ0 around the recent wake (σ0 the wake's initial core).
+        let sigma = field.vorticity.sigma().unwrap_or(DEFAULT_CORE_RADIUS);
         let (lo, hi) = recent_box(s, case.steps_per_cycle);
         let grid = Grid::around(lo, hi, 3.0 * sigma, GridResolution::MaxPoints(GRID_POINTS))
             .map_err(Failure::step("grid"))?;
-        let omega = vorticity_on_grid_above(&segs, &grid, sigma, 4.0, VORTICITY_FLOOR)
-            .map_err(Failure::step("vorticity"))?;
+        let omega = vorticity_field(&segs, &grid, &field).map_err(Failure::step("vorticity"))?;
         let wx: Vec<f64> = omega.iter().map(|w| w[0]).collect();
         let mut meshes = vec![];
         let mut legend = vec![];
@@ -381,8 +376,7 @@ pub fn post_process(
             ],
             dims: [1, ny, nz],
         };
-        let om = vorticity_on_grid_above(&segs, &plane, sigma, 4.0, VORTICITY_FLOOR)
-            .map_err(Failure::step("section"))?;
+        let om = vorticity_field(&segs, &plane, &field).map_err(Failure::step("section"))?;
         let values: Vec<f64> = om.iter().map(|w| w[0]).collect();
         let mut pts = Points::default();
         let stride = 8;

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 use wakegait_core::geometry::Planform;
+use wakegait_core::metrics::cycle_loads;
 use wakegait_core::simulation::SimulationResult;
 use wakegait_core::wake::WakeStructure;
 
@@ -88,14 +89,15 @@ pub fn wake_points_csv(w: &WakeStructure) -> String {
 
 /// The summary entry of one case: the contract keys plus the run's facts.
 pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Value {
-    let mean = r.mean_force_last_cycle(case.steps_per_cycle);
-    let area = r.reference_area();
-    let q = 0.5 * case.params.aero.density * case.params.body.speed.powi(2);
-    // DESIGN.md §12: cycle-mean power the wing gives the air, η = T̄U/P̄, L̄/P̄ (null when
-    // P̄ ≤ 0, e.g. a wing extracting energy from the air).
-    let power = r.mean_power_last_cycle(case.steps_per_cycle);
-    let efficiency = (power > 0.0).then(|| mean.x * case.params.body.speed / power);
-    let lift_per_power = (power > 0.0).then(|| mean.z / power);
+    // DESIGN.md §12: cycle-mean loads, coefficients and power, computed by the core
+    // (η and L̄/P̄ are null when P̄ ≤ 0, e.g. a wing extracting energy from the air).
+    let loads = cycle_loads(
+        r,
+        case.steps_per_cycle,
+        case.params.aero.density,
+        case.params.body.speed,
+    );
+    let mean = loads.force;
     let (planform, c_p, sweep_deg) = match case.params.wing.planform {
         Planform::Armwing {
             proximal_chord,
@@ -106,15 +108,15 @@ pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Valu
     };
     json!({
         "name": case.name,
-        "reference_area_m2": area,
+        "reference_area_m2": loads.reference_area,
         "mean_lift_N": mean.z,
         "mean_thrust_N": mean.x,
         "mean_side_force_N": mean.y,
-        "mean_lift_coefficient": mean.z / (q * area),
-        "mean_aero_power_W": power,
-        "propulsive_efficiency": efficiency,
-        "lift_per_power_N_per_W": lift_per_power,
-        "mean_thrust_coefficient": mean.x / (q * area),
+        "mean_lift_coefficient": loads.lift_coefficient,
+        "mean_aero_power_W": loads.power,
+        "propulsive_efficiency": loads.propulsive_efficiency,
+        "lift_per_power_N_per_W": loads.lift_per_power,
+        "mean_thrust_coefficient": loads.thrust_coefficient,
         "elements": r.elements.n,
         "steps": r.records.len() - 1,
         "steps_per_cycle": case.steps_per_cycle,
@@ -152,11 +154,11 @@ pub fn wing_polydata(
     ws: &wakegait_core::kinematics::WingState,
     gamma: &[f64],
 ) -> crate::vtk::PolyData {
-    let m = ws.edge_leading.len();
     let mut points: Vec<[f64; 3]> = ws.edge_leading.iter().map(|p| [p.x, p.y, p.z]).collect();
     points.extend(ws.edge_trailing.iter().map(|p| [p.x, p.y, p.z]));
-    let polys = (0..m.saturating_sub(1))
-        .map(|i| vec![i as u32, (i + 1) as u32, (m + i + 1) as u32, (m + i) as u32])
+    let polys = ws
+        .element_quads()
+        .map(|q| q.iter().map(|&k| k as u32).collect())
         .collect();
     crate::vtk::PolyData {
         points,
@@ -167,23 +169,18 @@ pub fn wing_polydata(
     }
 }
 
-/// The wake lattice at one snapshot: quads between consecutive rows with the ring circulation
-/// as cell data and the induced velocity of every point as point data.
+/// The wake lattice at one snapshot: its rings ([`wakegait_core::wake::Wake::ring_quads`]) with
+/// the ring circulation as cell data and the induced velocity of every point as point data.
 pub fn wake_polydata(
     wake: &wakegait_core::wake::Wake,
     velocity: &[wakegait_core::kinematics::V3],
 ) -> crate::vtk::PolyData {
     let c = wake.columns;
     let points = wake.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let mut polys = Vec::new();
-    let mut gamma = Vec::new();
-    for r in 1..wake.rows() {
-        for i in 0..c - 1 {
-            let (a, b) = ((r - 1) * c + i, r * c + i);
-            polys.push(vec![b as u32, (b + 1) as u32, (a + 1) as u32, a as u32]);
-            gamma.push(wake.row_circulation(r)[i]);
-        }
-    }
+    let (polys, gamma) = wake
+        .ring_quads()
+        .map(|(q, g)| (q.iter().map(|&k| k as u32).collect::<Vec<u32>>(), g))
+        .unzip();
     let mut point_data = vec![];
     if velocity.len() == wake.points.len() {
         let v: Vec<[f64; 3]> = velocity.iter().map(|u| [u.x, u.y, u.z]).collect();
