@@ -98,3 +98,43 @@ fn field_grid_is_thread_count_independent() {
     assert_eq!(s1, s2);
     assert_eq!(s1, s3);
 }
+
+#[test]
+fn field_grid_work_per_target_grows_like_log_n() {
+    // The example's geometry at constant density: rows ×2 and grid points ×2 per step (N ×4
+    // over the test). Direct work per target grows 4×; the treecode's like log N plus the
+    // near field, which is constant at a fixed density once the wake is longer than the
+    // regularization's near-field range (≈ 0.4 m here: shorter wakes, 40–160 rows, still grow
+    // 2× in work per target over the same 4×). Counts, not timings: one point
+    // evaluation (order 4) costs about as much as 20 direct interactions, one M2L (per source
+    // node, 8 per SIMD vector) about as much as 5 point evaluations of a batch of 8 targets.
+    let work = |rows: usize, side: [usize; 3]| {
+        let segs = wake_sheet_case(41, rows);
+        let pts = grid_around(&segs, side);
+        let mut out = vec![[0.0; 3]; pts.len()];
+        let st = induced_velocity_treecode(
+            &segs,
+            &pts,
+            CoreModel::default(),
+            &TreecodeParams::default(),
+            &mut out,
+        );
+        let n = pts.len() as f64;
+        let w = st.near_interactions as f64 / n
+            + 20.0 * st.far_evaluations as f64 / n
+            + 20.0 * 5.0 * st.local_expansions as f64 / n;
+        println!(
+            "{} segments × {} targets: work per target {w:.0} ({st:?})",
+            segs.len(),
+            pts.len()
+        );
+        w
+    };
+    let w1 = work(160, [40, 10, 5]);
+    let w2 = work(320, [80, 10, 5]);
+    let w3 = work(640, [160, 10, 5]);
+    assert!(
+        w3 / w1 < 1.75,
+        "work per target {w1} → {w2} → {w3} for 4× the segments and targets"
+    );
+}
