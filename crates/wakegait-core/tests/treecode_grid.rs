@@ -4,8 +4,9 @@
 //! Reference: the direct regularized sum `biot_savart::induced_velocity`. Quantity: the
 //! accuracy contract max |u_tree − u_direct| ≤ tolerance · max |u_direct| over a regular grid
 //! enclosing the flapping wake sheet (the `field_treecode` example's geometry, smaller), for
-//! tolerances 1e-2, 1e-4 and 1e-6, with the local expansions actually used; and bitwise
-//! independence of the thread count on the same grid (the dual traversal forks with rayon).
+//! tolerances 1e-2, 1e-4 and 1e-6, with the local expansions actually used; bitwise
+//! independence of the thread count on the same grid (the dual traversal forks with rayon);
+//! and the work per target (counts, not timings) growing far slower than N.
 
 use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity};
 use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
