@@ -281,24 +281,6 @@ impl Summation {
     }
 }
 
-/// Velocity \[m/s\] at every target induced by all segments with the chosen summation;
-/// `out` has `targets.len()` entries and is overwritten. Parallel over targets with rayon's
-/// current pool; results do not depend on the number of threads.
-pub fn induced_velocity_summed(
-    segments: &Segments,
-    targets: &Points,
-    core: CoreModel,
-    summation: &Summation,
-    out: &mut [[f64; 3]],
-) {
-    match summation.tree_for(segments.len(), targets.len(), 1.0) {
-        Some(p) => {
-            induced_velocity_treecode(segments, targets, core, &p, out);
-        }
-        None => biot_savart::induced_velocity(segments, targets, core, out),
-    }
-}
-
 /// Work counters of one treecode evaluation (for benchmarks and tests).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct TreecodeStats {
@@ -319,8 +301,10 @@ pub struct TreecodeStats {
     pub near_interactions: usize,
 }
 
-/// Treecode summation with explicit parameters, returning its work counters; `out` as in
-/// [`induced_velocity_summed`]. Falls back to direct summation (counters of a direct sum) when
+/// Treecode summation with explicit parameters, returning its work counters; `out` has
+/// `targets.len()` entries and is overwritten (parallel over targets, results independent of
+/// the thread count). The one entry point that chooses between this and direct sums is
+/// [`crate::biot_savart::induced_velocity_with`]. Falls back to direct summation (counters of a direct sum) when
 /// `params.tolerance` is not finite or below 1e-12.
 pub fn induced_velocity_treecode(
     segments: &Segments,
