@@ -33,20 +33,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("|---|---|---|---|---|---|---|---|");
     for v in &variants {
-        let mut text = config::DEFAULT_CASE_TOML.to_string();
         // A variant's `key = value` replaces the built-in case's line of that key (or is added
         // to its [wake] section).
-        for l in v.split(';').filter(|l| !l.trim().is_empty()) {
-            let key = l.split('=').next().unwrap_or("").trim();
-            let found = text
-                .lines()
-                .find(|line| line.split('=').next().map(str::trim) == Some(key))
-                .map(str::to_string);
-            text = match found {
-                Some(line) => text.replacen(&line, l.trim(), 1),
-                None => text.replacen("[wake]\n", &format!("[wake]\n{}\n", l.trim()), 1),
-            };
-        }
+        let text = config::with_overrides(config::DEFAULT_CASE_TOML, "wake", v);
         for case in config::parse_cases(&text)? {
             let p = &case.params;
             let r = simulate(p, &mut |_| {})?;

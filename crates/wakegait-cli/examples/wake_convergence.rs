@@ -28,20 +28,9 @@ fn case(
     elements: Option<usize>,
     spc: Option<usize>,
 ) -> Result<Case, Box<dyn std::error::Error>> {
-    let mut text = config::DEFAULT_CASE_TOML.to_string();
     // A variant's `key = value` replaces the built-in case's line of that key (or is added to
     // its [wake] section).
-    for l in extra.split(';').filter(|l| !l.trim().is_empty()) {
-        let key = l.split('=').next().unwrap_or("").trim();
-        let found = text
-            .lines()
-            .find(|line| line.split('=').next().map(str::trim) == Some(key))
-            .map(str::to_string);
-        text = match found {
-            Some(line) => text.replacen(&line, l.trim(), 1),
-            None => text.replacen("[wake]\n", &format!("[wake]\n{}\n", l.trim()), 1),
-        };
-    }
+    let mut text = config::with_overrides(config::DEFAULT_CASE_TOML, "wake", extra);
     text = text.replace("max_age_cycles = 1.0", "# (fully free: no frozen rows)");
     text = text.replace("age_action = \"freeze\"", "age_action = \"none\"");
     text = text.replace("cycles = 3", &format!("cycles = {cycles}"));

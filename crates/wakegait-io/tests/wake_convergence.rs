@@ -31,20 +31,7 @@ fn case_with(
     shed: Option<usize>,
     wake_lines: &str,
 ) -> Case {
-    let mut text = config::DEFAULT_CASE_TOML.to_string();
-    // A `key = value` line replaces the built-in case's line of that key (or is added to its
-    // [wake] section).
-    for l in wake_lines.lines().filter(|l| !l.trim().is_empty()) {
-        let key = l.split('=').next().unwrap_or("").trim();
-        let found = text
-            .lines()
-            .find(|line| line.split('=').next().map(str::trim) == Some(key))
-            .map(str::to_string);
-        text = match found {
-            Some(line) => text.replacen(&line, l.trim(), 1),
-            None => text.replacen("[wake]\n", &format!("[wake]\n{}\n", l.trim()), 1),
-        };
-    }
+    let mut text = config::with_overrides(config::DEFAULT_CASE_TOML, "wake", wake_lines);
     text = text.replace("max_age_cycles = 1.0", "");
     text = text.replace("age_action = \"freeze\"", "age_action = \"none\"");
     text = text.replace("cycles = 3", "cycles = 2");

@@ -117,6 +117,27 @@ impl Case {
     }
 }
 
+/// `text` (a case file) with each `key = value` line of `lines` (separated by `;` or newlines)
+/// replacing the first line of `text` that sets `key`, or, if none does, added at the top of
+/// the `[section]` table. For variants of the built-in case (examples, tests); a key that is
+/// neither present nor in a `[section]` table of `text` is left out.
+pub fn with_overrides(text: &str, section: &str, lines: &str) -> String {
+    let mut text = text.to_string();
+    let header = format!("[{section}]\n");
+    for l in lines.split([';', '\n']).filter(|l| !l.trim().is_empty()) {
+        let key = l.split('=').next().unwrap_or("").trim();
+        let found = text
+            .lines()
+            .find(|line| line.split('=').next().map(str::trim) == Some(key))
+            .map(str::to_string);
+        text = match found {
+            Some(line) => text.replacen(&line, l.trim(), 1),
+            None => text.replacen(&header, &format!("{header}{}\n", l.trim()), 1),
+        };
+    }
+    text
+}
+
 /// Parses and validates a case file's text.
 pub fn parse_cases(text: &str) -> Result<Vec<Case>, ConfigError> {
     // Strict pass: unknown keys and wrong types with line numbers.
