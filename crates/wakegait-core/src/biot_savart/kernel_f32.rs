@@ -140,30 +140,30 @@ pub(super) type AccLanes = [[f64; LANES]; 3];
 
 /// Per-segment constants in the order the kernel reads them (36 bytes each):
 /// A \[m\] (local frame), r0 = B − A \[m\], ℓ² \[m²\], m1, k (see [`Prepared32::new`]).
-type SegCoef = [f32; 9];
+pub(super) type SegCoef = [f32; 9];
 
 /// The portable f32 lanes.
 type Scalar16 = Scalar<f32, LANES>;
 
 /// Added to squared lengths \[m²\] and to x so that 1/√ and 1/x stay finite at exact zeros; it
 /// changes a value only below ≈ 2e-23, where the result does not depend on it.
-const TINY: f32 = 1e-30;
+pub(super) const TINY: f32 = 1e-30;
 /// The singular model's "on the line" threshold on x = (ρ/ℓ)², the f64 kernel's
 /// |r1×r2|² ≤ 10⁻²⁴ ℓ⁴.
-const ON_LINE: f32 = 1e-24;
+pub(super) const ON_LINE: f32 = 1e-24;
 /// x is clamped here before the exponential (e^{−20} is far below f32 resolution of 1 − e^{−x}).
 pub(super) const X_MAX: f32 = 20.0;
 
 /// Vatistas: x is capped here (ρ = 10⁹ r_c) so that 1 + x² stays finite in f32.
-const X_CAP: f32 = 1e18;
+pub(super) const X_CAP: f32 = 1e18;
 
 /// Segments preprocessed for the f32 kernel.
 #[derive(Debug, Clone)]
-struct Prepared32 {
-    model: Model,
+pub(super) struct Prepared32 {
+    pub(super) model: Model,
     /// Local origin O \[m\] (centre of the segments' bounding box).
-    origin: [f64; 3],
-    coef: Vec<SegCoef>,
+    pub(super) origin: [f64; 3],
+    pub(super) coef: Vec<SegCoef>,
 }
 
 impl Prepared32 {
@@ -172,6 +172,17 @@ impl Prepared32 {
     /// (f32 end points equal or not finite, k or m1 not finite in f32) get all-zero constants
     /// and contribute exactly 0.
     fn new(segments: &Segments, core: CoreModel, parallel: bool) -> Self {
+        Self::from_order(segments, core, None, parallel)
+    }
+
+    /// As [`Prepared32::new`] with the segments taken in the order `order` (indices into
+    /// `segments`; the origin is that of all segments), used by the treecode's near field.
+    pub(super) fn from_order(
+        segments: &Segments,
+        core: CoreModel,
+        order: Option<&[usize]>,
+        parallel: bool,
+    ) -> Self {
         segments.assert_consistent();
         let rc = core.radius();
         let model = match (core, rc) {
@@ -181,7 +192,9 @@ impl Prepared32 {
         };
         let rc = rc.unwrap_or(0.0);
         let origin = bounding_box_centre(segments);
-        let one = |i: usize| -> SegCoef {
+        let n = order.map_or(segments.len(), <[usize]>::len);
+        let one = |j: usize| -> SegCoef {
+            let i = order.map_or(j, |o| o[j]);
             let a = to_local(segments.a(i), origin);
             let b = to_local(segments.b(i), origin);
             let r0 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
@@ -202,7 +215,7 @@ impl Prepared32 {
             }
             [a[0], a[1], a[2], r0[0], r0[1], r0[2], l32, m132, k32]
         };
-        let coef = driver::collect_coef(segments.len(), parallel, one);
+        let coef = driver::collect_coef(n, parallel, one);
         Self {
             model,
             origin,
@@ -262,7 +275,7 @@ fn bounding_box_centre(segments: &Segments) -> [f64; 3] {
 
 /// Point `p` \[m\] in the local frame of origin `o`, rounded to f32.
 #[inline]
-fn to_local(p: [f64; 3], o: [f64; 3]) -> [f32; 3] {
+pub(super) fn to_local(p: [f64; 3], o: [f64; 3]) -> [f32; 3] {
     [
         (p[0] - o[0]) as f32,
         (p[1] - o[1]) as f32,
@@ -271,7 +284,7 @@ fn to_local(p: [f64; 3], o: [f64; 3]) -> [f32; 3] {
 }
 
 /// The f32 second and third stages (the f32 kernel's `m2` is its k, see [`Prepared32::new`]).
-struct F32;
+pub(super) struct F32;
 
 impl Body<f32, LANES> for F32 {
     /// Second pipeline stage: the square roots. Regularized models: `d1` := dot =

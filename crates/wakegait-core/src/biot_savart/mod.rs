@@ -54,6 +54,7 @@
 //! | `driver.rs` | the three-stage segment pipeline, target vectors, rayon chunking, both precisions |
 //! | `kernel_f64.rs`, `kernel_f32.rs` | per precision: segment constants, core factors, public sums |
 //! | `avx512_f64.rs`, `avx512_f32.rs` | the AVX-512 intrinsics and refinements of each precision |
+//! | `near_f32.rs` | the f32 kernel on 8 targets × 2 segments per vector (the treecode's near field) |
 //!
 //! Units: positions \[m\], circulation [m²/s], velocity \[m/s\], core radius \[m\].
 
@@ -65,6 +66,7 @@ mod driver;
 mod kernel_f32;
 mod kernel_f64;
 mod lanes;
+mod near_f32;
 mod sum;
 mod types;
 
@@ -77,6 +79,7 @@ pub use types::{CoreModel, LAMB_OSEEN_ALPHA, LAMB_OSEEN_PEAK_RADIUS, Points, Seg
 
 pub(crate) use driver::{F64_LANES as LANES, TargetLanes64 as TargetLanes};
 pub(crate) use kernel_f64::Prepared;
+pub(crate) use near_f32::PairedF32;
 
 /// For the crate's unit tests (the treecode's among them).
 #[cfg(test)]

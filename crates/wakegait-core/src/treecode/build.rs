@@ -7,7 +7,7 @@
 use super::far::scaled_moments;
 use super::tables::{Tables, gauss_legendre01, m2m};
 use super::{MAX_ORDER, TreecodeParams};
-use crate::biot_savart::{CoreModel, Prepared, Segments};
+use crate::biot_savart::{CoreModel, PairedF32, Prepared, Segments};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -85,6 +85,9 @@ pub(super) const REG_BUDGET: f64 = 0.03;
 pub(super) const N_SAMPLE: usize = 64;
 /// One target batch in this many is evaluated first to raise the velocity scale U_ref.
 pub(super) const ROUND0_STRIDE: usize = 8;
+/// The near field is summed in f32 ([`PairedF32`], errors ≈ 1e-6 of max |u|) for regularized
+/// cores at tolerances at least this, in f64 otherwise (module docs, "Near field in f32").
+pub(super) const F32_NEAR_MIN_TOLERANCE: f64 = 1e-4;
 
 /// A source tree with moments, ready to evaluate velocities at targets.
 pub(super) struct Tree {
@@ -102,6 +105,8 @@ pub(super) struct Tree {
     /// [m³/s · mᵏ].
     pub(super) raw_moments: Vec<[f64; 3]>,
     pub(super) prep: Prepared,
+    /// The near field's f32 kernel, if used (see [`F32_NEAR_MIN_TOLERANCE`]).
+    pub(super) prep32: Option<PairedF32>,
 }
 
 /// Direction class of a segment: the axis of its largest |component| (0 for zero length).
@@ -230,6 +235,11 @@ impl Tree {
             _ => Reg::None,
         };
         let prep = Prepared::from_order(segments, core, Some(&order), true);
+        let prep32 = if params.tolerance >= F32_NEAR_MIN_TOLERANCE && !matches!(reg, Reg::None) {
+            PairedF32::from_order(segments, core, &order, true)
+        } else {
+            None
+        };
         Self {
             tables,
             theta,
@@ -240,6 +250,7 @@ impl Tree {
             moments,
             raw_moments,
             prep,
+            prep32,
         }
     }
 }

@@ -272,7 +272,10 @@ impl Tree {
         let n_far = scratch.far.len();
         let n_near = scratch.near.iter().map(|r| r.len()).sum::<usize>();
         far_field(self, &scratch.far, &p, &mut acc, &mut scratch.a);
-        self.prep.accumulate(&scratch.near, &p, &mut acc);
+        match &self.prep32 {
+            Some(p32) => p32.accumulate(&scratch.near, &p, &mut acc),
+            None => self.prep.accumulate(&scratch.near, &p, &mut acc),
+        }
         ((acc, n_far, n_near), n_m2l)
     }
 }

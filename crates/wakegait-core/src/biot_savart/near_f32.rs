@@ -1,0 +1,324 @@
+//! The f32 kernel on 8 targets × 2 segments per AVX-512 vector, for the treecode's near field
+//! (DESIGN.md §6; the physics, the constants and the precision model are those of
+//! `kernel_f32`, whose second and third pipeline stages this reuses unchanged).
+//!
+//! The treecode evaluates its near field on batches of 8 targets (one f64 vector), while the
+//! f32 kernel fills 16 lanes. Here the 16 lanes hold the 8 targets twice,
+//! lanes (2i, 2i + 1) = target i, and each step takes two consecutive segments (j, j + 1) of a
+//! range: their constants are stored as interleaved pairs (c_j, c_{j+1}) and broadcast as one
+//! 64-bit value, so the even lanes see segment j and the odd lanes segment j + 1. A range of
+//! odd length ends with a pair (c_last, 0): all-zero constants contribute exactly 0 (as the
+//! degenerate segments of `kernel_f32`). Per target, the even and odd lanes are accumulated in
+//! f32 over blocks of 32 pairs (64 segments, as in `kernel_f32`), each block sum is widened to
+//! f64, and the two f64 lane sums are added at the end: a fixed order that depends on the
+//! ranges only (bitwise independent of the thread count).
+//!
+//! Precision: that of `kernel_f32` (≈ 1e-6 of max |u| for the regularized models; local origin
+//! = the centre of the segments' bounding box). Cost: ≈ 47 AVX-512 instructions per 16
+//! interactions outside the core (Lamb–Oseen) against ≈ 55 per 8 for the f64 kernel.
+//!
+//! Only built with AVX-512 (run-time detection): [`PairedF32::from_order`] returns `None`
+//! elsewhere and the caller keeps the f64 kernel.
+//!
+//! Units: positions \[m\], circulation [m²/s], velocity \[m/s\].
+
+use super::driver::{F64_LANES, TargetLanes64};
+use super::{CoreModel, Segments};
+use std::ops::Range;
+
+/// The constants of two segments, coefficient-major: `[c][0]` of the first, `[c][1]` of the
+/// second (see `kernel_f32` for the nine constants).
+type PairCoef = [[f32; 2]; 9];
+
+/// Segments prepared for the paired f32 near-field kernel, in a caller-given order.
+pub(crate) struct PairedF32 {
+    model: super::driver::Model,
+    /// Local origin O \[m\] of the f32 coordinates.
+    origin: [f64; 3],
+    /// `even[q]` = segments (2q, 2q + 1); `odd[q]` = (2q + 1, 2q + 2) (a missing second
+    /// segment past the end is all zeros).
+    even: Vec<PairCoef>,
+    odd: Vec<PairCoef>,
+}
+
+impl PairedF32 {
+    /// The segments in the order `order` (indices into `segments`, e.g. the treecode's leaf
+    /// order); `None` without AVX-512.
+    pub(crate) fn from_order(
+        segments: &Segments,
+        core: CoreModel,
+        order: &[usize],
+        parallel: bool,
+    ) -> Option<Self> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if super::has_avx512() {
+                let p = super::kernel_f32::Prepared32::from_order(
+                    segments,
+                    core,
+                    Some(order),
+                    parallel,
+                );
+                let c = &p.coef;
+                let pair = |i: usize| -> PairCoef {
+                    let second = c.get(i + 1).copied().unwrap_or([0.0; 9]);
+                    std::array::from_fn(|k| [c[i][k], second[k]])
+                };
+                let even = (0..c.len()).step_by(2).map(pair).collect();
+                let odd = (1..c.len()).step_by(2).map(pair).collect();
+                return Some(Self {
+                    model: p.model,
+                    origin: p.origin,
+                    even,
+                    odd,
+                });
+            }
+        }
+        let _ = (segments, core, order, parallel);
+        None
+    }
+
+    /// Adds to `acc` the velocity at the targets `p` (world frame) of the segments in each
+    /// range of `ranges` (positions in the order given to [`PairedF32::from_order`]).
+    pub(crate) fn accumulate(
+        &self,
+        ranges: &[Range<usize>],
+        p: &TargetLanes64,
+        acc: &mut TargetLanes64,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `self` exists only if AVX-512F was detected (see `from_order`).
+            unsafe { avx512::accumulate(self, ranges, p, acc) };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (ranges, p, acc);
+            unreachable!("PairedF32 is only built with AVX-512");
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::super::avx512_f32::Z;
+    use super::super::driver::{
+        Body, Consts, F32_LANES, Geom, MODEL_LAMB_OSEEN, MODEL_NONE, MODEL_VATISTAS, Model,
+    };
+    use super::super::kernel_f32::{F32, ON_LINE, TINY, X_CAP, X_FAST, X_MAX, to_local};
+    use super::super::lanes::Lanes;
+    use super::{F64_LANES, PairCoef, PairedF32, Range, TargetLanes64};
+    use std::arch::x86_64::*;
+
+    /// Pairs per f32 partial sum (64 segments, the block of `kernel_f32`).
+    const BLOCK_PAIRS: usize = 32;
+
+    /// (c_first, c_second) broadcast to the even and odd lanes.
+    #[inline(always)]
+    fn splat_pair(v: &[f32; 2]) -> Z {
+        // SAFETY: `v` is 8 readable bytes; AVX-512F is enabled in every caller.
+        unsafe {
+            let bits = std::ptr::read_unaligned(v.as_ptr().cast::<i64>());
+            Z(_mm512_castsi512_ps(_mm512_set1_epi64(bits)))
+        }
+    }
+
+    /// `driver::stage_geom` with the constants of a segment pair.
+    #[inline(always)]
+    fn stage_geom(s: &PairCoef, p: &[Z; 3], tiny: Z) -> Geom<Z> {
+        let r1x = p[0].sub(splat_pair(&s[0]));
+        let r1y = p[1].sub(splat_pair(&s[1]));
+        let r1z = p[2].sub(splat_pair(&s[2]));
+        let r0x = splat_pair(&s[3]);
+        let r0y = splat_pair(&s[4]);
+        let r0z = splat_pair(&s[5]);
+        let r2x = r1x.sub(r0x);
+        let r2y = r1y.sub(r0y);
+        let r2z = r1z.sub(r0z);
+        let cx = r1y.mul_sub(r2z, r1z.mul(r2y));
+        let cy = r1z.mul_sub(r2x, r1x.mul(r2z));
+        let cz = r1x.mul_sub(r2y, r1y.mul(r2x));
+        let d1 = r0x.mul_add(r1x, r0y.mul_add(r1y, r0z.mul(r1z)));
+        Geom {
+            c: [cx, cy, cz],
+            c2: cx.mul_add(cx, cy.mul_add(cy, cz.mul(cz))),
+            n1sq: r1x.mul_add(r1x, r1y.mul_add(r1y, r1z.mul_add(r1z, tiny))),
+            n2sq: r2x.mul_add(r2x, r2y.mul_add(r2y, r2z.mul_add(r2z, tiny))),
+            d1,
+            d2: d1.sub(splat_pair(&s[6])),
+            m1: splat_pair(&s[7]),
+            m2: splat_pair(&s[8]),
+        }
+    }
+
+    #[inline(always)]
+    fn stage_accumulate<const M: u8>(g: &Geom<Z>, k: &Consts<Z>, u: &mut [Z; 3]) {
+        let s = <F32 as Body<f32, F32_LANES>>::scale::<Z, M>(g, k);
+        u[0] = s.mul_add(g.c[0], u[0]);
+        u[1] = s.mul_add(g.c[1], u[1]);
+        u[2] = s.mul_add(g.c[2], u[2]);
+    }
+
+    #[inline(always)]
+    fn dot<const M: u8>(g: Geom<Z>, k: &Consts<Z>) -> Geom<Z> {
+        <F32 as Body<f32, F32_LANES>>::dot::<Z, M>(g, k)
+    }
+
+    /// `driver::pipeline` over segment pairs (three pairs in flight).
+    #[inline(always)]
+    fn pipeline<const M: u8>(pairs: &[PairCoef], pv: &[Z; 3], k: &Consts<Z>, u: &mut [Z; 3]) {
+        let mut it = pairs.iter();
+        if let Some(s0) = it.next() {
+            let g0 = stage_geom(s0, pv, k.tiny);
+            if let Some(s1) = it.next() {
+                let mut b = dot::<M>(g0, k);
+                let mut a = stage_geom(s1, pv, k.tiny);
+                for s in it {
+                    let next = stage_geom(s, pv, k.tiny);
+                    stage_accumulate::<M>(&b, k, u);
+                    b = dot::<M>(a, k);
+                    a = next;
+                }
+                stage_accumulate::<M>(&b, k, u);
+                stage_accumulate::<M>(&dot::<M>(a, k), k, u);
+            } else {
+                stage_accumulate::<M>(&dot::<M>(g0, k), k, u);
+            }
+        }
+    }
+
+    /// Blocks of [`BLOCK_PAIRS`] pairs, each summed in f32 and added to the f64 `acc`.
+    #[inline(always)]
+    fn blocks<const M: u8>(
+        pairs: &[PairCoef],
+        pv: &[Z; 3],
+        k: &Consts<Z>,
+        acc: &mut [[f64; F32_LANES]; 3],
+    ) {
+        for block in pairs.chunks(BLOCK_PAIRS) {
+            let mut u = [Z::zero(); 3];
+            pipeline::<M>(block, pv, k, &mut u);
+            u[0].add_to_f64(&mut acc[0]);
+            u[1].add_to_f64(&mut acc[1]);
+            u[2].add_to_f64(&mut acc[2]);
+        }
+    }
+
+    #[inline(always)]
+    fn ranges_model<const M: u8>(
+        prep: &PairedF32,
+        ranges: &[Range<usize>],
+        pv: &[Z; 3],
+        acc: &mut [[f64; F32_LANES]; 3],
+    ) {
+        let k = Consts {
+            zero: Z::zero(),
+            tiny: Z::splat(TINY),
+            one: Z::splat(1.0),
+            on_line: Z::splat(ON_LINE),
+            xmax: Z::splat(X_MAX),
+            xfast: Z::splat(X_FAST),
+            xcap: Z::splat(X_CAP),
+        };
+        for r in ranges {
+            let (s, n) = (r.start, r.len());
+            if n == 0 {
+                continue;
+            }
+            let table = if s % 2 == 0 { &prep.even } else { &prep.odd };
+            let q = s / 2;
+            let full = n / 2;
+            blocks::<M>(&table[q..q + full], pv, &k, acc);
+            if n % 2 == 1 {
+                // The last segment with an all-zero partner (contributes exactly 0).
+                let mut last = table[q + full];
+                for c in last.iter_mut() {
+                    c[1] = 0.0;
+                }
+                blocks::<M>(std::slice::from_ref(&last), pv, &k, acc);
+            }
+        }
+    }
+
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn accumulate(
+        prep: &PairedF32,
+        ranges: &[Range<usize>],
+        p: &TargetLanes64,
+        out: &mut TargetLanes64,
+    ) {
+        let mut p16 = [[0.0f32; F32_LANES]; 3];
+        for l in 0..F64_LANES {
+            let q = to_local([p[0][l], p[1][l], p[2][l]], prep.origin);
+            for e in 0..3 {
+                p16[e][2 * l] = q[e];
+                p16[e][2 * l + 1] = q[e];
+            }
+        }
+        let pv = [Z::load(&p16[0]), Z::load(&p16[1]), Z::load(&p16[2])];
+        let mut acc = [[0.0f64; F32_LANES]; 3];
+        match prep.model {
+            Model::None => ranges_model::<MODEL_NONE>(prep, ranges, &pv, &mut acc),
+            Model::LambOseen => ranges_model::<MODEL_LAMB_OSEEN>(prep, ranges, &pv, &mut acc),
+            Model::Vatistas => ranges_model::<MODEL_VATISTAS>(prep, ranges, &pv, &mut acc),
+        }
+        for e in 0..3 {
+            for l in 0..F64_LANES {
+                out[e][l] += acc[e][2 * l] + acc[e][2 * l + 1];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The paired f32 near-field kernel against the f64 kernel on the same ranges.
+    use super::*;
+    use crate::biot_savart::Prepared;
+    use crate::fixtures::kernel_throughput_case;
+
+    #[test]
+    fn paired_f32_matches_the_f64_kernel_on_ranges_of_any_parity() {
+        // Random cloud in the unit cube, Lamb–Oseen r_c = 0.01 m and Vatistas and singular
+        // cores, a permuted order and ranges with even and odd starts and lengths (including
+        // length 1 and 0). f32 rounding of the geometry gives ≈ 2e-6 of max |u| (regularized)
+        // and ≈ 1e-5 (singular, see `kernel_f32`): bounds 2e-5 and 1e-4.
+        let (segs, pts) = kernel_throughput_case(64, 301, 11);
+        let order: Vec<usize> = (0..segs.len()).map(|i| (i * 37) % segs.len()).collect();
+        let ranges = vec![0..7, 8..9, 9..9, 13..40, 41..42, 51..300, 300..301];
+        for (core, bound) in [
+            (CoreModel::LambOseen { radius: 0.01 }, 2e-5),
+            (CoreModel::Vatistas { radius: 0.01 }, 2e-5),
+            (CoreModel::None, 1e-4),
+        ] {
+            let Some(p32) = PairedF32::from_order(&segs, core, &order, false) else {
+                return;
+            };
+            let p64 = Prepared::from_order(&segs, core, Some(&order), false);
+            let (mut err, mut umax): (f64, f64) = (0.0, 0.0);
+            for c in 0..pts.len() / F64_LANES {
+                let mut p = [[0.0; F64_LANES]; 3];
+                for l in 0..F64_LANES {
+                    let q = pts.get(c * F64_LANES + l);
+                    for e in 0..3 {
+                        p[e][l] = q[e];
+                    }
+                }
+                let (mut a32, mut a64) = ([[0.0; F64_LANES]; 3], [[0.0; F64_LANES]; 3]);
+                p32.accumulate(&ranges, &p, &mut a32);
+                p64.accumulate(&ranges, &p, &mut a64);
+                for l in 0..F64_LANES {
+                    let d: f64 = (0..3).map(|e| (a32[e][l] - a64[e][l]).powi(2)).sum();
+                    let u: f64 = (0..3).map(|e| a64[e][l].powi(2)).sum();
+                    err = err.max(d.sqrt());
+                    umax = umax.max(u.sqrt());
+                }
+            }
+            assert!(umax > 0.0);
+            assert!(err <= bound * umax, "{core:?}: {:e}", err / umax);
+            assert!(err > 0.0, "{core:?}: f32 identical to f64?");
+        }
+    }
+}
