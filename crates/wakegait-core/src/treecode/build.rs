@@ -104,6 +104,10 @@ pub(super) struct Tree {
     /// Vector moments Mₖ of each node, n_m per node, for the local expansions (M2L)
     /// [m³/s · mᵏ].
     pub(super) raw_moments: Vec<[f64; 3]>,
+    /// `raw_moments` as padded rows for the vector gather of the M2L (`dual::moment_rows`),
+    /// and their stride per node.
+    pub(super) moment_rows: Vec<f64>,
+    pub(super) moment_stride: usize,
     pub(super) prep: Prepared,
     /// The near field's f32 kernel, if used (see [`F32_NEAR_MIN_TOLERANCE`]).
     pub(super) prep32: Option<PairedF32>,
@@ -228,6 +232,7 @@ impl Tree {
         });
         let raw_moments = compute_moments(&tables, &nodes, &order, segments);
         let moments = scaled_moments(&tables, &raw_moments);
+        let (moment_rows, moment_stride) = super::dual::moment_rows(&tables, &raw_moments);
         // Per-segment cores (core growth): the regularization bound uses the largest radius.
         let reg = match (core, core.radius()) {
             (CoreModel::LambOseen { .. }, Some(rc)) => Reg::LambOseen(segments.max_core_radius(rc)),
@@ -249,6 +254,8 @@ impl Tree {
             nodes,
             moments,
             raw_moments,
+            moment_rows,
+            moment_stride,
             prep,
             prep32,
         }

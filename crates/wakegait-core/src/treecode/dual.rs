@@ -310,12 +310,24 @@ fn m2l_generic<const F: bool>(
                 r[e][l] = center[e] - c[e];
             }
         }
-        for (k, mk) in s.mk.iter_mut().enumerate() {
-            *mk = [[0.0; LANES]; 3];
-            for (l, &ni) in chunk.iter().enumerate() {
-                let m = tree.raw_moments[ni * n_m + k];
-                for e in 0..3 {
-                    mk[e][l] = m[e];
+        #[cfg(target_arch = "x86_64")]
+        let gathered = if F {
+            // SAFETY: `F` is true only inside `m2l_avx512` (AVX-512F detected).
+            unsafe { gather_moments_avx512(tree, chunk, s.mk.as_flattened_mut()) };
+            true
+        } else {
+            false
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let gathered = false;
+        if !gathered {
+            for (k, mk) in s.mk.iter_mut().enumerate() {
+                *mk = [[0.0; LANES]; 3];
+                for (l, &ni) in chunk.iter().enumerate() {
+                    let m = tree.raw_moments[ni * n_m + k];
+                    for e in 0..3 {
+                        mk[e][l] = m[e];
+                    }
                 }
             }
         }
@@ -374,6 +386,84 @@ fn m2l_generic<const F: bool>(
         for e in 0..3 {
             lj[e] += acc[e].iter().sum::<f64>();
         }
+    }
+}
+
+/// The vector moments of every node as rows of 8 f64 for [`gather_moments_avx512`]: node n's
+/// components M_k,e at `n * stride + 3k + e`, `stride` = 3 n_m rounded up to a multiple of 8,
+/// zero-padded, followed by one all-zero node (the lanes past a chunk). Returns the rows and
+/// the stride.
+pub(super) fn moment_rows(t: &Tables, raw: &[[f64; 3]]) -> (Vec<f64>, usize) {
+    let n_m = t.n_m;
+    let stride = (3 * n_m).div_ceil(LANES) * LANES;
+    let n_nodes = raw.len() / n_m.max(1);
+    let mut rows = vec![0.0; (n_nodes + 1) * stride];
+    for (node, m) in raw.chunks_exact(n_m).enumerate() {
+        rows[node * stride..node * stride + 3 * n_m].copy_from_slice(m.as_flattened());
+    }
+    (rows, stride)
+}
+
+/// `out[3k + e][l]` = M_k,e of node `chunk[l]` (0 past the chunk): the moment gather of the
+/// M2L as 8 × 8 in-register transposes of the nodes' moment rows (a data movement, bitwise the
+/// scalar gather).
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn gather_moments_avx512(tree: &Tree, chunk: &[usize], out: &mut [[f64; LANES]]) {
+    use std::arch::x86_64::*;
+    let stride = tree.moment_stride;
+    let rows = &tree.moment_rows;
+    let zero = rows.len() - stride;
+    let mut base = [zero; LANES];
+    for (b, &ni) in base.iter_mut().zip(chunk) {
+        *b = ni * stride;
+    }
+    let n_rows = out.len();
+    debug_assert!(n_rows <= stride);
+    let mut blk = 0;
+    while blk < stride {
+        // SAFETY: every `base[l] + blk + 8 ≤ base[l] + stride ≤ rows.len()`; stores go to rows
+        // of `out` that exist (checked below); AVX-512F is enabled in the caller.
+        unsafe {
+            let ld = |l: usize| _mm512_loadu_pd(rows.as_ptr().add(base[l] + blk));
+            let (r0, r1, r2, r3) = (ld(0), ld(1), ld(2), ld(3));
+            let (r4, r5, r6, r7) = (ld(4), ld(5), ld(6), ld(7));
+            let t0 = _mm512_unpacklo_pd(r0, r1);
+            let t1 = _mm512_unpackhi_pd(r0, r1);
+            let t2 = _mm512_unpacklo_pd(r2, r3);
+            let t3 = _mm512_unpackhi_pd(r2, r3);
+            let t4 = _mm512_unpacklo_pd(r4, r5);
+            let t5 = _mm512_unpackhi_pd(r4, r5);
+            let t6 = _mm512_unpacklo_pd(r6, r7);
+            let t7 = _mm512_unpackhi_pd(r6, r7);
+            let u0 = _mm512_shuffle_f64x2::<0x88>(t0, t2);
+            let u1 = _mm512_shuffle_f64x2::<0xDD>(t0, t2);
+            let u2 = _mm512_shuffle_f64x2::<0x88>(t1, t3);
+            let u3 = _mm512_shuffle_f64x2::<0xDD>(t1, t3);
+            let v0 = _mm512_shuffle_f64x2::<0x88>(t4, t6);
+            let v1 = _mm512_shuffle_f64x2::<0xDD>(t4, t6);
+            let v2 = _mm512_shuffle_f64x2::<0x88>(t5, t7);
+            let v3 = _mm512_shuffle_f64x2::<0xDD>(t5, t7);
+            let cols = [
+                _mm512_shuffle_f64x2::<0x88>(u0, v0),
+                _mm512_shuffle_f64x2::<0x88>(u2, v2),
+                _mm512_shuffle_f64x2::<0x88>(u1, v1),
+                _mm512_shuffle_f64x2::<0x88>(u3, v3),
+                _mm512_shuffle_f64x2::<0xDD>(u0, v0),
+                _mm512_shuffle_f64x2::<0xDD>(u2, v2),
+                _mm512_shuffle_f64x2::<0xDD>(u1, v1),
+                _mm512_shuffle_f64x2::<0xDD>(u3, v3),
+            ];
+            for (c, col) in cols.into_iter().enumerate() {
+                if let Some(row) = out.get_mut(blk + c) {
+                    _mm512_storeu_pd(row.as_mut_ptr(), col);
+                }
+            }
+        }
+        blk += LANES;
     }
 }
 
@@ -578,6 +668,46 @@ mod tests {
             e8 < 0.05 * e4,
             "no convergence with the order: {e4:e} → {e8:e}"
         );
+    }
+
+    #[test]
+    fn vector_moment_gather_is_the_scalar_gather() {
+        // The 8 × 8 transposes move data only: bitwise equal to reading `raw_moments`, with
+        // zeros past the chunk, for full and partial chunks and orders 3 (3 n_m = 60, a
+        // padded last block) and 4 (105).
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !crate::biot_savart::has_avx512() {
+                return;
+            }
+            let (segs, _) = kernel_throughput_case(0, 400, 8);
+            for order in [3, 4] {
+                let prm = TreecodeParams {
+                    order: Some(order),
+                    tolerance: 1e-3,
+                    ..TreecodeParams::default()
+                };
+                let tree = Tree::build(&segs, CoreModel::None, &prm);
+                let n_m = tree.tables.n_m;
+                let nodes: Vec<usize> = (0..tree.nodes.len()).rev().collect();
+                for len in [8, 5, 1] {
+                    let chunk = &nodes[3..3 + len];
+                    let mut out = vec![[f64::NAN; LANES]; 3 * n_m];
+                    // SAFETY: AVX-512F was detected just above.
+                    unsafe { gather_moments_avx512(&tree, chunk, &mut out) };
+                    for k in 0..n_m {
+                        for e in 0..3 {
+                            for l in 0..LANES {
+                                let want = chunk
+                                    .get(l)
+                                    .map_or(0.0, |&ni| tree.raw_moments[ni * n_m + k][e]);
+                                assert_eq!(out[3 * k + e][l].to_bits(), want.to_bits());
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
