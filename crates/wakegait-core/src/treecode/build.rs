@@ -101,8 +101,8 @@ pub(super) struct Tree {
     /// Scaled moments of each node (see [`scaled_moments`]), n_m per node, in [`Tables`]
     /// order [m³/s · mᵏ].
     pub(super) moments: Vec<[f64; 6]>,
-    /// Vector moments Mₖ of each node, n_m per node, for the local expansions (M2L)
-    /// [m³/s · mᵏ].
+    /// Vector moments of each node divided by k! (M'_k = M_k/k!, see `dual::LocalTables`),
+    /// n_m per node, for the local expansions (M2L) [m³/s · mᵏ].
     pub(super) raw_moments: Vec<[f64; 3]>,
     /// `raw_moments` as padded rows for the vector gather of the M2L (`dual::moment_rows`),
     /// and their stride per node.
@@ -232,6 +232,7 @@ impl Tree {
         });
         let raw_moments = compute_moments(&tables, &nodes, &order, segments);
         let moments = scaled_moments(&tables, &raw_moments);
+        let raw_moments = super::dual::m2l_moments(&tables, raw_moments);
         let (moment_rows, moment_stride) = super::dual::moment_rows(&tables, &raw_moments);
         // Per-segment cores (core growth): the regularization bound uses the largest radius.
         let reg = match (core, core.radius()) {

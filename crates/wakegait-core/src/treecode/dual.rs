@@ -25,11 +25,20 @@ use crate::biot_savart::{LANES, Points, TargetLanes};
 const SERIAL_BATCHES: usize = 64;
 
 /// Index tables of the local expansions for order p.
+///
+/// The M2L coefficient factorizes, C(k+j, j) = (k+j)!/(k! j!) (multi-index factorials), so
+/// L_j = s_j Σ_k G'_{j+k} × M'_k with G'_m = m! G_m, M'_k = M_k/k! (stored so in
+/// [`Tree::raw_moments`]) and s_j = −(−1)^{|j|}/(4π j!): each term is then a bare cross
+/// product (two FMAs per component, no coefficient).
 pub(super) struct LocalTables {
-    /// M2L terms (j, k, j + k, −(−1)^{|j|} C(k+j, j)/(4π)), |j| + |k| ≤ p.
-    m2l: Vec<(u16, u16, u16, f64)>,
-    /// Number of M2L terms of each j (the terms are j-major).
+    /// M2L terms (k, j + k) of each j, |j| + |k| ≤ p (j-major).
+    m2l: Vec<(u16, u16)>,
+    /// Number of M2L terms of each j.
     m2l_count: Vec<u16>,
+    /// s_j = −(−1)^{|j|}/(4π j!) per j.
+    m2l_scale: Vec<f64>,
+    /// (m_e + 1) m! per m and component e: G'_m,e = (m_e + 1) m! a_{m+e_e}.
+    g_scale: Vec<[f64; 3]>,
     /// L2L terms (i, j, j − i, C(j, i)), i ≤ j componentwise.
     l2l: Vec<(u16, u16, u16, f64)>,
 }
@@ -45,15 +54,33 @@ impl LocalTables {
         let mut m2l = Vec::new();
         let mut l2l = Vec::new();
         let mut m2l_count = vec![0u16; t.n_m];
+        let fact = |k: &[usize; 3]| -> f64 {
+            k.iter()
+                .map(|&n| (1..=n).map(|i| i as f64).product::<f64>())
+                .product()
+        };
+        let m2l_scale = ks
+            .iter()
+            .map(|j| {
+                let sign = if j.iter().sum::<usize>().is_multiple_of(2) {
+                    1.0
+                } else {
+                    -1.0
+                };
+                -sign / (FOUR_PI * fact(j))
+            })
+            .collect();
+        let g_scale = ks
+            .iter()
+            .map(|m| std::array::from_fn(|e| (m[e] + 1) as f64 * fact(m)))
+            .collect();
         for (ji, j) in ks.iter().enumerate() {
             let nj: usize = j.iter().sum();
             for (ki, k) in ks.iter().enumerate() {
                 let nk: usize = k.iter().sum();
                 if nj + nk <= t.p {
                     let m = [j[0] + k[0], j[1] + k[1], j[2] + k[2]];
-                    let c: f64 = (0..3).map(|e| binom(m[e], j[e])).product();
-                    let sign = if nj.is_multiple_of(2) { 1.0 } else { -1.0 };
-                    m2l.push((ji as u16, ki as u16, idx(m) as u16, -sign * c / FOUR_PI));
+                    m2l.push((ki as u16, idx(m) as u16));
                     m2l_count[ji] += 1;
                 }
                 // Here k plays the role of the lower index i of the L2L shift.
@@ -67,6 +94,8 @@ impl LocalTables {
         Self {
             m2l,
             m2l_count,
+            m2l_scale,
+            g_scale,
             l2l,
         }
     }
@@ -352,41 +381,84 @@ fn m2l_generic<const F: bool>(
             }
         }
         for (m, gm) in s.g.iter_mut().enumerate() {
-            let k = t.k[m];
             let up = t.up[m];
             for e in 0..3 {
-                let f = (k[e] + 1) as f64;
+                let f = lt.g_scale[m][e];
                 let row = &a[up[e]];
                 for l in 0..LANES {
                     gm[e][l] = f * row[l];
                 }
             }
         }
-        // j-major (the table's order), accumulating in registers: one dependency chain per
-        // component and j.
+        // j-major (the table's order), accumulating in registers: the positive and negative
+        // halves of the cross products in separate sums, and even and odd terms apart, i.e.
+        // 12 independent FMA chains per j.
         let mut q = 0;
         for (acc, &n) in s.acc.iter_mut().zip(&lt.m2l_count) {
-            let mut u = *acc;
-            for &(_, k, m, coef) in &lt.m2l[q..q + n as usize] {
-                let (gm, v) = (&s.g[m as usize], &s.mk[k as usize]);
+            let terms = &lt.m2l[q..q + n as usize];
+            q += n as usize;
+            let z = [[0.0; LANES]; 3];
+            let (mut pa, mut na, mut pb, mut nb) = (z, z, z, z);
+            let mut two = terms.chunks_exact(2);
+            for tt in &mut two {
+                let (ga, va) = (&s.g[tt[0].1 as usize], &s.mk[tt[0].0 as usize]);
+                let (gb, vb) = (&s.g[tt[1].1 as usize], &s.mk[tt[1].0 as usize]);
+                cross_acc::<F>(ga, va, &mut pa, &mut na);
+                cross_acc::<F>(gb, vb, &mut pb, &mut nb);
+            }
+            if let [t1] = two.remainder() {
+                cross_acc::<F>(&s.g[t1.1 as usize], &s.mk[t1.0 as usize], &mut pa, &mut na);
+            }
+            for e in 0..3 {
                 for l in 0..LANES {
-                    let x = fma::<F>(gm[1][l], v[2][l], -(gm[2][l] * v[1][l]));
-                    let y = fma::<F>(gm[2][l], v[0][l], -(gm[0][l] * v[2][l]));
-                    let z = fma::<F>(gm[0][l], v[1][l], -(gm[1][l] * v[0][l]));
-                    u[0][l] = fma::<F>(coef, x, u[0][l]);
-                    u[1][l] = fma::<F>(coef, y, u[1][l]);
-                    u[2][l] = fma::<F>(coef, z, u[2][l]);
+                    acc[e][l] += (pa[e][l] - na[e][l]) + (pb[e][l] - nb[e][l]);
                 }
             }
-            *acc = u;
-            q += n as usize;
         }
     }
-    for (lj, acc) in local.iter_mut().zip(&s.acc) {
+    for ((lj, acc), &sj) in local.iter_mut().zip(&s.acc).zip(&lt.m2l_scale) {
         for e in 0..3 {
-            lj[e] += acc[e].iter().sum::<f64>();
+            lj[e] += sj * acc[e].iter().sum::<f64>();
         }
     }
+}
+
+/// pos += (g₂v₃, g₃v₁, g₁v₂), neg += (g₃v₂, g₁v₃, g₂v₁) lane-wise: g × v = pos − neg.
+#[inline(always)]
+fn cross_acc<const F: bool>(
+    g: &[[f64; LANES]; 3],
+    v: &[[f64; LANES]; 3],
+    pos: &mut [[f64; LANES]; 3],
+    neg: &mut [[f64; LANES]; 3],
+) {
+    for l in 0..LANES {
+        pos[0][l] = fma::<F>(g[1][l], v[2][l], pos[0][l]);
+        neg[0][l] = fma::<F>(g[2][l], v[1][l], neg[0][l]);
+        pos[1][l] = fma::<F>(g[2][l], v[0][l], pos[1][l]);
+        neg[1][l] = fma::<F>(g[0][l], v[2][l], neg[1][l]);
+        pos[2][l] = fma::<F>(g[0][l], v[1][l], pos[2][l]);
+        neg[2][l] = fma::<F>(g[1][l], v[0][l], neg[2][l]);
+    }
+}
+
+/// M'_k = M_k/k! for every node (`raw`: n_m moments M_k per node), the moments of the
+/// factorized M2L (see [`LocalTables`]).
+pub(super) fn m2l_moments(t: &Tables, mut raw: Vec<[f64; 3]>) -> Vec<[f64; 3]> {
+    let inv: Vec<f64> = t.k[..t.n_m]
+        .iter()
+        .map(|k| {
+            1.0 / k
+                .iter()
+                .map(|&n| (1..=n).map(|i| i as f64).product::<f64>())
+                .product::<f64>()
+        })
+        .collect();
+    for node in raw.chunks_exact_mut(t.n_m.max(1)) {
+        for (m, f) in node.iter_mut().zip(&inv) {
+            *m = m.map(|v| v * f);
+        }
+    }
+    raw
 }
 
 /// The vector moments of every node as rows of 8 f64 for [`gather_moments_avx512`]: node n's
