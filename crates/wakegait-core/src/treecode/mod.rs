@@ -48,7 +48,9 @@
 //! L_j = −(1/4π) (−1)^{|j|} Σ_{|k|≤p−|j|} C(k+j, j) G_{k+j}(R₀) × M_k,
 //! G_m = ((m₁+1) a_{m+e₁}, (m₂+1) a_{m+e₂}, (m₃+1) a_{m+e₃}),  R₀ = c_T − c,
 //!
-//! (M2L; C(k+j, j) = Π C(kᵢ+jᵢ, jᵢ)), which is exactly the degree-p Taylor polynomial of
+//! (M2L; C(k+j, j) = Π C(kᵢ+jᵢ, jᵢ) = (k+j)!/(k! j!), which `dual` factorizes into
+//! (k+j)! G_{k+j} × (M_k/k!) and a factor 1/j! per output, so that each term is a bare cross
+//! product), which is exactly the degree-p Taylor polynomial of
 //! ∇φ(R₀ + w) in w = y − d, |w| ≤ r_n + r_T (Greengard & Rokhlin 1987 for the scheme;
 //! Cartesian form as in Lindsay & Krasny 2001). A candidate whose test 1–3 below passes with
 //! the local-expansion truncation (θ_m = (r_n + r_T)/|R₀| ≤ θ and
@@ -89,6 +91,16 @@
 //! Otherwise the node is opened; the segments of opened leaves are summed directly with the
 //! regularized SIMD kernel of [`crate::biot_savart`].
 //!
+//! # Near field in f32
+//!
+//! For the regularized cores (Lamb–Oseen, Vatistas) at `tolerance` ≥ 1e-4 the near field uses
+//! the f32 kernel (`biot_savart::near_f32`: the 8 batch targets twice in the 16 f32 lanes, two
+//! consecutive segments per step), whose error, ≈ 1e-6 of max |u| (9e-7 on a random cloud
+//! against the f64 kernel, its unit test; `kernel_f32` for the precision model), is ≤ 1 % of
+//! the tolerance there; below 1e-4, for the singular kernel (whose f32 error grows near the
+//! segments' lines) and on CPUs without AVX-512 it stays f64. It is 2.2× faster than the f64
+//! near field on the grid below (perf samples of the near field: 10 300 → 4 630).
+//!
 //! Criterion 3 is what the regularization costs: the core models regularize on the distance
 //! from the segment's *infinite line*, so a segment changes the velocity at a target near the
 //! extension of its line even from far away (by up to ~0.4 r_c/D times its far field). In a
@@ -128,8 +140,18 @@
 //!
 //! Measured on the wake-sheet grid of `examples/field_treecode.rs` (100 075 segments, 10⁶
 //! targets, r_c = 1 cm, tol 1e-4): see README "Treecode (measured)". Profile of that case
-//! (perf, 50 098 segments × 493 039 targets): M2L 34 %, near field (f64 direct kernel) 25 %,
-//! point evaluations 12 %, traversal and acceptance tests 20 %. With the singular kernel a
+//! (perf, 50 098 segments × 493 039 targets) with the f64 near field and the unfactorized
+//! M2L: M2L 34 %, near field (f64 direct kernel) 25 %, point evaluations 12 %, traversal and
+//! acceptance tests 20 %. With the f32 near field, the moment gather of the M2L by 8 × 8
+//! register transposes and the factorized M2L the same run (the perf samples include the
+//! example's 1 % direct check): M2L 31 %, point evaluations 15 %, f32 near field 14 %,
+//! traversal 10 %, regularization test 8 %, f64 direct check 7 %. Full example, A/B alternated
+//! 3 + 3 runs on the 2-core machine while another job ran (so both slower than quiet):
+//! 100 075 × 10⁶ row 4.65–5.28 s wall, 8.7–9.8 s CPU against 6.29–6.55 s, 12.0–12.5 s
+//! before (whole process CPU ratio 0.79), error 7.5e-5 of max |u| (7.7e-5 before). A wake
+//! moving itself (wake sheet, targets = every second start point, best of 7): 7 978 × 3 989
+//! 0.022 s (0.033 before), 32 035 × 16 018 0.108 s (0.152), 64 030 × 32 015 0.25 s (0.35).
+//! With the singular kernel a
 //! similar case (48 640 segments × 493 039 targets, before the batch-level M2L) took 2.6× less
 //! CPU time (near field 304 instead of 1276 interactions per target): the regularization test
 //! 3 is what keeps most of a wake's neighbourhood direct.
