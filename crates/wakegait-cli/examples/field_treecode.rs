@@ -13,7 +13,8 @@
 use std::time::Instant;
 
 use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity};
-use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
+use wakegait_core::fixtures::wake_sheet_case;
+use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode};
 
 /// User + system CPU time of this process \[s\] (all threads), if `/proc/self/stat` is there.
 fn cpu_seconds() -> Option<f64> {

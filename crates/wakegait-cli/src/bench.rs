@@ -13,8 +13,9 @@ use wakegait_core::biot_savart::{
     CoreModel, Points, Precision, Segments, SumOptions, induced_velocity_with,
 };
 use wakegait_core::fixtures::kernel_throughput_case;
+use wakegait_core::fixtures::wake_sheet_case;
 use wakegait_core::simulation::simulate;
-use wakegait_core::treecode::{Summation, TreecodeParams, wake_sheet_case};
+use wakegait_core::treecode::{Summation, TreecodeParams};
 use wakegait_io::config;
 
 use crate::Failure;

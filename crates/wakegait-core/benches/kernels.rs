@@ -13,7 +13,8 @@ use wakegait_core::biot_savart::{
     CoreModel, Points, Segments, induced_velocity, induced_velocity_serial, kernel_isa,
 };
 use wakegait_core::fixtures::kernel_throughput_case;
-use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
+use wakegait_core::fixtures::wake_sheet_case;
+use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode};
 
 /// Best wall time of `reps` runs of `f` [s].
 fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {

@@ -6,6 +6,7 @@
 
 use crate::biot_savart::{Points, Segments};
 pub use crate::rng::SplitMix64;
+pub use crate::treecode::fixture::wake_sheet_case;
 
 /// Deterministic geometry for kernel throughput benchmarks (the CLI `wakegait bench` times
 /// it): `n_segments` segments with random midpoints in the unit cube [0, 1]³ m, random

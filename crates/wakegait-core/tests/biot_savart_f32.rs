@@ -27,8 +27,8 @@ use wakegait_core::biot_savart::{
     induced_velocity_f32_scalar, induced_velocity_f32_serial, induced_velocity_serial,
     segment_velocity,
 };
+use wakegait_core::fixtures::wake_sheet_case;
 use wakegait_core::fixtures::{SplitMix64, kernel_throughput_case};
-use wakegait_core::treecode::wake_sheet_case;
 
 /// f32 unit roundoff 2⁻²⁴.
 const U: f64 = 1.0 / 16_777_216.0;

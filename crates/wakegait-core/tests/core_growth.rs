@@ -4,10 +4,11 @@ mod common;
 
 use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity, induced_velocity_f32};
 use wakegait_core::fixtures::SplitMix64;
+use wakegait_core::fixtures::wake_sheet_case;
 use wakegait_core::geometry::Planform;
 use wakegait_core::kinematics::Morphing;
 use wakegait_core::simulation::simulate;
-use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
+use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode};
 use wakegait_core::wake::{BoundLattice, CoreGrowth, WakeMode};
 
 fn max_abs(u: &[[f64; 3]]) -> f64 {

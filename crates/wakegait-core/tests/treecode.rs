@@ -10,9 +10,9 @@
 use wakegait_core::biot_savart::{
     CoreModel, Points, Precision, Segments, SumOptions, induced_velocity, induced_velocity_with,
 };
-use wakegait_core::fixtures::kernel_throughput_case;
+use wakegait_core::fixtures::{kernel_throughput_case, wake_sheet_case};
 use wakegait_core::treecode::{
-    MAX_ORDER, Summation, TreecodeParams, TreecodeStats, induced_velocity_treecode, wake_sheet_case,
+    MAX_ORDER, Summation, TreecodeParams, TreecodeStats, induced_velocity_treecode,
 };
 
 /// The summation entry point with f64 direct sums (what `treecode::induced_velocity_summed`

@@ -9,7 +9,8 @@
 //! and the work per target (counts, not timings) growing far slower than N.
 
 use wakegait_core::biot_savart::{CoreModel, Points, induced_velocity};
-use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode, wake_sheet_case};
+use wakegait_core::fixtures::wake_sheet_case;
+use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode};
 
 /// A grid of nx × ny × nz points over the segments' bounding box enlarged by 5 cm.
 fn grid_around(segs: &wakegait_core::biot_savart::Segments, n: [usize; 3]) -> Points {

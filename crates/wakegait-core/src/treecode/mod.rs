@@ -144,10 +144,9 @@ mod build;
 mod dual;
 mod eval;
 mod far;
-mod fixture;
+#[cfg(any(test, feature = "bench-fixtures"))]
+pub(crate) mod fixture;
 mod tables;
-
-pub use fixture::wake_sheet_case;
 
 use crate::biot_savart::{self, CoreModel, Points, Segments};
 use build::Tree;
