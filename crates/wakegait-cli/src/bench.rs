@@ -7,29 +7,16 @@
 //! (`examples/rigid-flapping.toml`), the free-wake paper case (all points; mirror symmetry; a
 //! row every 2 steps; frozen old wake) and one design-sized evaluation with a prescribed wake.
 
-use std::time::Instant;
-
 use wakegait_core::biot_savart::{
     CoreModel, Points, Precision, Segments, SumOptions, induced_velocity_with,
 };
-use wakegait_core::fixtures::kernel_throughput_case;
 use wakegait_core::fixtures::wake_sheet_case;
+use wakegait_core::fixtures::{best_of, kernel_throughput_case};
 use wakegait_core::simulation::simulate;
 use wakegait_core::treecode::{Summation, TreecodeParams};
 use wakegait_io::config;
 
 use crate::Failure;
-
-/// Best wall time of `reps` runs of `f` \[s\].
-fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
 
 /// The summation entry point with `summation` and `precision` (what every caller uses).
 fn sum(

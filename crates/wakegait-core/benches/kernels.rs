@@ -8,24 +8,12 @@
 //! 3. treecode vs direct on a flapping vortex-ring wake at growing N with a fixed target count;
 //! 4. the direct/treecode crossover used for `Summation::Auto`.
 
-use std::time::Instant;
 use wakegait_core::biot_savart::{
     CoreModel, Points, Segments, induced_velocity, induced_velocity_serial, kernel_isa,
 };
-use wakegait_core::fixtures::kernel_throughput_case;
 use wakegait_core::fixtures::wake_sheet_case;
+use wakegait_core::fixtures::{best_of, kernel_throughput_case};
 use wakegait_core::treecode::{TreecodeParams, induced_velocity_treecode};
-
-/// Best wall time of `reps` runs of `f` [s].
-fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
 
 fn one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     rayon::ThreadPoolBuilder::new()

@@ -45,3 +45,14 @@ pub fn kernel_throughput_case(
     }
     (segs, pts)
 }
+
+/// Best wall time of `reps` runs of `f` \[s\] (benchmarks, never assertions).
+pub fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..reps)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}

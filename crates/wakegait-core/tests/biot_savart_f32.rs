@@ -21,14 +21,13 @@
 //!
 //! Every test prints what it measured (`-- --nocapture`).
 
-use std::time::Instant;
 use wakegait_core::biot_savart::{
     CoreModel, Points, Segments, induced_velocity, induced_velocity_f32,
     induced_velocity_f32_scalar, induced_velocity_f32_serial, induced_velocity_serial,
     segment_velocity,
 };
 use wakegait_core::fixtures::wake_sheet_case;
-use wakegait_core::fixtures::{SplitMix64, kernel_throughput_case};
+use wakegait_core::fixtures::{SplitMix64, best_of, kernel_throughput_case};
 
 /// f32 unit roundoff 2⁻²⁴.
 const U: f64 = 1.0 / 16_777_216.0;
@@ -693,17 +692,6 @@ fn wrong_output_length_panics() {
     let (segs, pts) = kernel_throughput_case(10, 10, 1);
     let mut out = vec![[0.0; 3]; 9];
     induced_velocity_f32(&segs, &pts, CoreModel::default(), &mut out);
-}
-
-/// Best wall time of `reps` runs of `f` [s].
-fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Throughput of the f32 and f64 direct kernels on 4096 targets × 16384 segments
