@@ -24,21 +24,35 @@ pub fn check(path: &std::path::Path) -> Result<(), Failure> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(std::path::Path::new("."));
-    for c in &cases {
-        let design = if c.design.is_some() {
-            wakegait_io::design_config::parse_design(c, base_dir)?;
-            ", [design] ok"
-        } else {
-            ""
-        };
-        println!(
-            "{}: ok ({} morphing, {} elements, {} steps, {:.2} cycles{design})",
-            c.name,
-            c.morphing_name,
-            c.params.solver.elements,
-            c.params.solver.steps,
-            c.cycles()
-        );
+    for line in check_lines(&cases, base_dir)? {
+        println!("{line}");
     }
     Ok(())
+}
+
+/// One line per case as `wakegait check` prints it, after checking its `[design]` section
+/// (paths in it relative to `base_dir`) where there is one.
+pub fn check_lines(
+    cases: &[config::Case],
+    base_dir: &std::path::Path,
+) -> Result<Vec<String>, config::ConfigError> {
+    cases
+        .iter()
+        .map(|c| {
+            let design = if c.design.is_some() {
+                wakegait_io::design_config::parse_design(c, base_dir)?;
+                ", [design] ok"
+            } else {
+                ""
+            };
+            Ok(format!(
+                "{}: ok ({} morphing, {} elements, {} steps, {:.2} cycles{design})",
+                c.name,
+                c.morphing_name,
+                c.params.solver.elements,
+                c.params.solver.steps,
+                c.cycles()
+            ))
+        })
+        .collect()
 }

@@ -252,24 +252,7 @@ fn run<'py>(
 #[pyfunction]
 fn check(source: &str, kind: &str) -> PyResult<Vec<String>> {
     let (cases, base) = load(source, kind)?;
-    let mut lines = Vec::new();
-    for c in &cases {
-        let design = if c.design.is_some() {
-            design_config::parse_design(c, &base).map_err(input_err)?;
-            ", [design] ok"
-        } else {
-            ""
-        };
-        lines.push(format!(
-            "{}: ok ({} morphing, {} elements, {} steps, {:.2} cycles{design})",
-            c.name,
-            c.morphing_name,
-            c.params.solver.elements,
-            c.params.solver.steps,
-            c.cycles()
-        ));
-    }
-    Ok(lines)
+    wakegait_cli::check_lines(&cases, &base).map_err(input_err)
 }
 
 /// The built-in case file (TOML, commented).
