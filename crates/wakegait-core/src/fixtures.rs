@@ -6,6 +6,7 @@
 
 use crate::biot_savart::{Points, Segments};
 pub use crate::rng::SplitMix64;
+pub use crate::treecode::fixture::wake_sheet_case;
 
 /// Deterministic geometry for kernel throughput benchmarks (the CLI `wakegait bench` times
 /// it): `n_segments` segments with random midpoints in the unit cube [0, 1]³ m, random
@@ -43,4 +44,15 @@ pub fn kernel_throughput_case(
         pts.push([rng.next_f64(), rng.next_f64(), rng.next_f64()]);
     }
     (segs, pts)
+}
+
+/// Best wall time of `reps` runs of `f` \[s\] (benchmarks, never assertions).
+pub fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..reps)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
 }
