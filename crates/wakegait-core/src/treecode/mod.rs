@@ -143,7 +143,7 @@
 //! (perf, 50 098 segments × 493 039 targets) with the f64 near field and the unfactorized
 //! M2L: M2L 34 %, near field (f64 direct kernel) 25 %, point evaluations 12 %, traversal and
 //! acceptance tests 20 %. With the f32 near field, the moment gather of the M2L by 8 × 8
-//! register transposes and the factorized M2L the same run (the perf samples include the
+//! register transposes and the factorized M2L (leaf size 32) the same run (the perf samples include the
 //! example's 1 % direct check): M2L 31 %, point evaluations 15 %, f32 near field 14 %,
 //! traversal 10 %, regularization test 8 %, f64 direct check 7 %. Full example, A/B alternated
 //! 3 + 3 runs on the 2-core machine while another job ran (so both slower than quiet):
@@ -184,7 +184,10 @@ pub struct TreecodeParams {
     /// over the targets (see the module docs). Default 1e-4. Values that are not finite or
     /// below 1e-12 make the treecode fall back to direct summation.
     pub tolerance: f64,
-    /// Largest number of segments in a leaf. Default 32; values < 1 are taken as 1.
+    /// Largest number of segments in a leaf. Default 64 (with the f32 near field, 64 was 5–14 %
+    /// faster than 32 on the `field_treecode` grid, 100 075 × 10⁶: 4.20, 4.47 s against 4.88,
+    /// 4.69 s, error 5.3e-5 against 7.5e-5, and as fast on a wake moving itself, 8 000–64 000
+    /// segments); values < 1 are taken as 1.
     pub leaf_size: usize,
     /// Taylor expansion order p; `None` = chosen from `tolerance` (3, 4, 5, 7, 9 for
     /// tolerance ≥ 1e-3, 1e-5, 1e-7, 1e-9, below). An explicit order is raised to that value if
@@ -200,7 +203,7 @@ impl Default for TreecodeParams {
     fn default() -> Self {
         Self {
             tolerance: 1e-4,
-            leaf_size: 32,
+            leaf_size: 64,
             order: None,
             theta: None,
         }
