@@ -111,12 +111,23 @@ pub(crate) fn stage_geom<T: Real, const N: usize, V: Lanes<T, N>>(
     p: &[V; 3],
     tiny: V,
 ) -> Geom<V> {
-    let r1x = p[0].sub(V::splat(s[0]));
-    let r1y = p[1].sub(V::splat(s[1]));
-    let r1z = p[2].sub(V::splat(s[2]));
-    let r0x = V::splat(s[3]);
-    let r0y = V::splat(s[4]);
-    let r0z = V::splat(s[5]);
+    stage_geom_with(|k| V::splat(s[k]), p, tiny)
+}
+
+/// [`stage_geom`] with the segment constant k as a vector `s(k)` (one segment broadcast to
+/// every lane, or, in `near_f32`, a segment pair to the even and odd lanes).
+#[inline(always)]
+pub(crate) fn stage_geom_with<T: Real, const N: usize, V: Lanes<T, N>>(
+    s: impl Fn(usize) -> V,
+    p: &[V; 3],
+    tiny: V,
+) -> Geom<V> {
+    let r1x = p[0].sub(s(0));
+    let r1y = p[1].sub(s(1));
+    let r1z = p[2].sub(s(2));
+    let r0x = s(3);
+    let r0y = s(4);
+    let r0z = s(5);
     let r2x = r1x.sub(r0x);
     let r2y = r1y.sub(r0y);
     let r2z = r1z.sub(r0z);
@@ -132,9 +143,9 @@ pub(crate) fn stage_geom<T: Real, const N: usize, V: Lanes<T, N>>(
         n1sq: r1x.mul_add(r1x, r1y.mul_add(r1y, r1z.mul_add(r1z, tiny))),
         n2sq: r2x.mul_add(r2x, r2y.mul_add(r2y, r2z.mul_add(r2z, tiny))),
         d1,
-        d2: d1.sub(V::splat(s[6])),
-        m1: V::splat(s[7]),
-        m2: V::splat(s[8]),
+        d2: d1.sub(s(6)),
+        m1: s(7),
+        m2: s(8),
     }
 }
 

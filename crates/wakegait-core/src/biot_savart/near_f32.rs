@@ -104,6 +104,7 @@ mod avx512 {
     use super::super::avx512_f32::Z;
     use super::super::driver::{
         Body, Consts, F32_LANES, Geom, MODEL_LAMB_OSEEN, MODEL_NONE, MODEL_VATISTAS, Model,
+        stage_geom_with,
     };
     use super::super::kernel_f32::{F32, ON_LINE, TINY, X_CAP, X_FAST, X_MAX, to_local};
     use super::super::lanes::Lanes;
@@ -126,29 +127,7 @@ mod avx512 {
     /// `driver::stage_geom` with the constants of a segment pair.
     #[inline(always)]
     fn stage_geom(s: &PairCoef, p: &[Z; 3], tiny: Z) -> Geom<Z> {
-        let r1x = p[0].sub(splat_pair(&s[0]));
-        let r1y = p[1].sub(splat_pair(&s[1]));
-        let r1z = p[2].sub(splat_pair(&s[2]));
-        let r0x = splat_pair(&s[3]);
-        let r0y = splat_pair(&s[4]);
-        let r0z = splat_pair(&s[5]);
-        let r2x = r1x.sub(r0x);
-        let r2y = r1y.sub(r0y);
-        let r2z = r1z.sub(r0z);
-        let cx = r1y.mul_sub(r2z, r1z.mul(r2y));
-        let cy = r1z.mul_sub(r2x, r1x.mul(r2z));
-        let cz = r1x.mul_sub(r2y, r1y.mul(r2x));
-        let d1 = r0x.mul_add(r1x, r0y.mul_add(r1y, r0z.mul(r1z)));
-        Geom {
-            c: [cx, cy, cz],
-            c2: cx.mul_add(cx, cy.mul_add(cy, cz.mul(cz))),
-            n1sq: r1x.mul_add(r1x, r1y.mul_add(r1y, r1z.mul_add(r1z, tiny))),
-            n2sq: r2x.mul_add(r2x, r2y.mul_add(r2y, r2z.mul_add(r2z, tiny))),
-            d1,
-            d2: d1.sub(splat_pair(&s[6])),
-            m1: splat_pair(&s[7]),
-            m2: splat_pair(&s[8]),
-        }
+        stage_geom_with::<f32, F32_LANES, Z>(|k| splat_pair(&s[k]), p, tiny)
     }
 
     #[inline(always)]

@@ -17,7 +17,7 @@
 use super::FOUR_PI;
 use super::build::Tree;
 use super::eval::{Batch, Scratch};
-use super::far::fma;
+use super::far::{fma, taylor_recurrence};
 use super::tables::Tables;
 use crate::biot_savart::{LANES, Points, TargetLanes};
 
@@ -367,19 +367,7 @@ fn m2l_generic<const F: bool>(
             inv_r2[l] = 1.0 / (r[0][l] * r[0][l] + r[1][l] * r[1][l] + r[2][l] * r[2][l]);
             a[0][l] = inv_r2[l].sqrt();
         }
-        for i in 1..n_a {
-            let [x1, y1, z1] = t.m1[i];
-            let [x2, y2, z2] = t.m2[i];
-            let (c1, c2) = (t.c1[i], t.c2[i]);
-            let (ax1, ay1, az1) = (a[x1], a[y1], a[z1]);
-            let (ax2, ay2, az2) = (a[x2], a[y2], a[z2]);
-            let row = &mut a[i];
-            for l in 0..LANES {
-                let s1 = fma::<F>(r[0][l], ax1[l], fma::<F>(r[1][l], ay1[l], r[2][l] * az1[l]));
-                let s2 = ax2[l] + ay2[l] + az2[l];
-                row[l] = inv_r2[l] * fma::<F>(c1, s1, -(c2 * s2));
-            }
-        }
+        taylor_recurrence::<F>(t, [&r[0], &r[1], &r[2]], &inv_r2, a);
         for (m, gm) in s.g.iter_mut().enumerate() {
             let up = t.up[m];
             for e in 0..3 {

@@ -45,6 +45,33 @@ pub(super) fn fma<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
     if F { a.mul_add(b, c) } else { a * b + c }
 }
 
+/// The Taylor coefficients a_k of 1/|r| for |k| ≥ 1 (rows in order of total degree), per
+/// lane, from a_0 = 1/|r| (already in `a[0]`), r and 1/|r|²: the recurrence of the module docs,
+/// a_k = (c1 Σ_e r_e a_(k−e) − c2 Σ_e a_(k−2e)) / |r|². Shared by the point evaluation and
+/// the M2L (`dual`).
+#[inline(always)]
+pub(super) fn taylor_recurrence<const F: bool>(
+    t: &super::tables::Tables,
+    r: [&[f64; LANES]; 3],
+    inv_r2: &[f64; LANES],
+    a: &mut [[f64; LANES]],
+) {
+    let [rx, ry, rz] = r;
+    for i in 1..t.n_a {
+        let [x1, y1, z1] = t.m1[i];
+        let [x2, y2, z2] = t.m2[i];
+        let (c1, c2) = (t.c1[i], t.c2[i]);
+        let (ax1, ay1, az1) = (a[x1], a[y1], a[z1]);
+        let (ax2, ay2, az2) = (a[x2], a[y2], a[z2]);
+        let row = &mut a[i];
+        for l in 0..LANES {
+            let s1 = fma::<F>(rx[l], ax1[l], fma::<F>(ry[l], ay1[l], rz[l] * az1[l]));
+            let s2 = ax2[l] + ay2[l] + az2[l];
+            row[l] = inv_r2[l] * fma::<F>(c1, s1, -(c2 * s2));
+        }
+    }
+}
+
 /// Lane-array implementation (fixed-length loops the compiler vectorizes, one SIMD vector per
 /// 8-lane loop in the AVX-512 instance).
 #[inline(always)]
@@ -74,20 +101,7 @@ pub(super) fn far_field_generic<const F: bool>(
             inv_r2[l] = 1.0 / r2;
             a[0][l] = inv_r2[l].sqrt();
         }
-        // Recurrence for a_k, rows in order of total degree.
-        for i in 1..n_a {
-            let [x1, y1, z1] = t.m1[i];
-            let [x2, y2, z2] = t.m2[i];
-            let (c1, c2) = (t.c1[i], t.c2[i]);
-            let (ax1, ay1, az1) = (a[x1], a[y1], a[z1]);
-            let (ax2, ay2, az2) = (a[x2], a[y2], a[z2]);
-            let row = &mut a[i];
-            for l in 0..LANES {
-                let s1 = fma::<F>(rx[l], ax1[l], fma::<F>(ry[l], ay1[l], rz[l] * az1[l]));
-                let s2 = ax2[l] + ay2[l] + az2[l];
-                row[l] = inv_r2[l] * fma::<F>(c1, s1, -(c2 * s2));
-            }
-        }
+        taylor_recurrence::<F>(t, [&rx, &ry, &rz], &inv_r2, a);
         // Contraction with the scaled moments W (see `scaled_moments`).
         let w = &tree.moments[ni * t.n_m..(ni + 1) * t.n_m];
         let mut v = [[0.0; LANES]; 6];
