@@ -1007,3 +1007,34 @@ fn damaged_compressed_data_is_reported() {
     let cut = xml.replacen("</DataArray>", "AAAA</DataArray>", 1);
     assert!(read_polydata(&cut).is_err());
 }
+
+/// The wake's VTK quads are `Wake::ring_quads` with the ring circulation as cell data: with the
+/// default mid-interval rings that is ½(Γ of the two rows), not the newer row's shedding Γ
+/// (what the writer stored before round 4).
+#[test]
+fn wake_polydata_carries_the_ring_circulation() {
+    use wakegait_core::kinematics::V3;
+    use wakegait_core::wake::{RingCirculation, Wake};
+    let mut w = Wake::new(3);
+    w.ring_circulation = RingCirculation::MidInterval;
+    for (step, g) in [(0, [1.0, 2.0]), (1, [3.0, 6.0]), (2, [5.0, 4.0])] {
+        let row: Vec<V3> = (0..3)
+            .map(|j| V3::new(-(step as f64), j as f64, 0.0))
+            .collect();
+        w.shed(step, &row, &g);
+    }
+    let p = wakegait_io::results::wake_polydata(&w, &[]);
+    let gamma = &p
+        .cell_data
+        .iter()
+        .find(|a| a.name == "gamma")
+        .unwrap()
+        .values;
+    assert_eq!(gamma, &vec![2.0, 4.0, 4.0, 5.0]);
+    let quads: Vec<Vec<u32>> = w
+        .ring_quads()
+        .map(|(q, _)| q.iter().map(|&k| k as u32).collect())
+        .collect();
+    assert_eq!(p.polys, quads);
+    assert_eq!(p.polys[0], vec![0, 1, 4, 3]);
+}
