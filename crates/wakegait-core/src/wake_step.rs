@@ -102,17 +102,7 @@ impl WakeStepper<'_> {
         let method = self.params.integrator;
         let dt_w = k as f64 * dt;
         wake.step_runge_kutta(method, dt_w, first_free_row, k1, |w, c| {
-            let tau = step0 as f64 + c * k as f64;
-            let t = tau * dt;
-            // At an aero step, the time exactly as `simulate` computes it ((m − 1)Δt + Δt), so a
-            // velocity reused from a snapshot is bitwise the one computed here.
-            let t_kin = if c == 0.0 && step0 > 0 {
-                (step0 - 1) as f64 * dt + dt
-            } else {
-                t
-            };
-            self.kin.evaluate_detail(t_kin, Detail::Full, &mut ws)?;
-            gamma_at(records, tau, &mut gamma);
+            let t = self.wing_at(records, (step0, k), c, &mut ws, &mut gamma)?;
             let bound = BoundLattice {
                 quarter_chord: &ws.edge_quarter_chord,
                 gamma: &gamma,
