@@ -27,8 +27,7 @@ pub mod primer;
 
 pub use body::{attitude_from_euler, cycle_mean_composite, euler_angles};
 pub use free_flight::{
-    CycleStart, FreeFlightParams, FreeFlightResult, Predictor, TrajectorySample, advance_aero,
-    simulate_free,
+    CycleStart, FreeFlightParams, FreeFlightResult, Predictor, TrajectorySample, simulate_free,
 };
 pub use mass::{Composite, MassProperties, SegmentMass, composite, system_momentum};
 pub use primer::{PRIMER_LEN, PRIMER_NAMES, Primer};

@@ -28,7 +28,9 @@ use crate::aero::{AeroInput, AeroModel, AeroOutputs, AeroParams, LiftingLine, ch
 use crate::biot_savart::Segments;
 use crate::geometry::{BladeElements, Wing, WingParams};
 use crate::integrator::{RosenbrockW, STAGE_TIMES};
-use crate::kinematics::{BodyParams, Detail, GaitParams, Kinematics, ShapeState, V3, WingState};
+use crate::kinematics::{
+    BodyParams, BodyState, Detail, GaitParams, Kinematics, ShapeState, V3, WingState,
+};
 use crate::wake::{AgeLimit, BoundLattice, Symmetry, Wake, WakeMode, WakeParams};
 use crate::wake_step::{FarWakeState, WakeStepper, uses_stages};
 
@@ -213,70 +215,368 @@ pub fn simulate(
     if let AeroModel::Uvlm(params) = case.aero.model {
         return crate::uvlm::simulate(case, &params, observer);
     }
-    let wing = Wing::new(case.wing)?;
-    let elements =
-        BladeElements::with_spacing(&wing, case.solver.elements, case.aero.spanwise_spacing)?;
     ParamError::check_positive("solver.time_step", case.solver.time_step)?;
     ParamError::check_positive("flight.speed", case.body.speed)?;
     ParamError::check_positive("gait.frequency", case.gait.frequency)?;
-    let kin = Kinematics {
-        wing,
-        elements: elements.clone(),
-        gait: case.gait.clone(),
-        body: case.body,
-    };
-    let ll = LiftingLine::new(&elements, case.aero);
-    let n = elements.n;
-    let dt = case.solver.time_step;
-    let steps = case.solver.steps;
+    let kin = case.kinematics()?;
+    let ll = LiftingLine::new(&kin.elements, case.aero);
+    let (mut plant, rec0) = Plant::new(kin, &ll, Prescribed, case.solver.time_step)?;
+    let run = run(
+        case,
+        &ll,
+        &mut plant,
+        rec0,
+        case.uses_mirror_symmetry(),
+        case.body.speed,
+        &mut |_| Ok(()),
+        observer,
+    )?;
+    Ok(run.into_result(plant))
+}
 
-    let mut xi = vec![0.0; ll.state_len()];
+/// How the body moves over a step: prescribed ([`Prescribed`], the constrained mode) or
+/// integrated with the loads (free flight, [`crate::dynamics`]). The one time loop
+/// ([`Plant::step`], [`run`]) asks it for the body's path over the step; a prescribed body has
+/// none to predict or correct (the wing's inputs are exact at any time).
+pub(crate) trait BodyMotion: Clone {
+    /// The body's predicted states at t0 + Δt/2 and t1 = t0 + Δt, or `None` if prescribed.
+    fn predict(
+        &mut self,
+        kin: &Kinematics,
+        t0: f64,
+        dt: f64,
+    ) -> Result<Option<[BodyState; 2]>, SimError>;
+    /// The body at t1 corrected with the loads (force, moment about the body origin) at t1
+    /// of the predicted path, or `None` if prescribed.
+    fn correct(
+        &mut self,
+        kin: &Kinematics,
+        t0: f64,
+        dt: f64,
+        load: (V3, V3),
+    ) -> Result<Option<BodyState>, SimError>;
+    /// The step's final loads at t1 (the next predictor's).
+    fn accept(&mut self, load: (V3, V3));
+    /// The wing at time `tau` near the body's current state (at time `t`): exact for a
+    /// prescribed body; for a free body the state extrapolated at its own rates (for the
+    /// added-mass difference quotient and the initial state, `tau` = `t`).
+    fn wing_near(
+        &self,
+        kin: &Kinematics,
+        t: f64,
+        tau: f64,
+        detail: Detail,
+        ws: &mut WingState,
+    ) -> Result<(), NumericalError>;
+    /// The reference motion of the power (inertial velocity, inertial angular velocity):
+    /// uniform flight at U for a prescribed body, the body's rigid motion for a free one
+    /// ([`StepRecord::aero_power`]).
+    fn reference(&self, kin: &Kinematics) -> (V3, V3);
+    /// The body's current state, or `None` if prescribed.
+    fn state(&self) -> Option<BodyState>;
+    /// The corrected body at t0 + Δt/2 and t1 of the last step (`None` if prescribed): the
+    /// wing's path for the wake's stage times ([`crate::wake_step`]).
+    fn step_path(&self) -> Option<[BodyState; 2]>;
+}
+
+/// The constrained mode's body: [`BodyParams`] (speed, attitude, heave), exact at any time.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Prescribed;
+
+impl BodyMotion for Prescribed {
+    fn predict(
+        &mut self,
+        _: &Kinematics,
+        _: f64,
+        _: f64,
+    ) -> Result<Option<[BodyState; 2]>, SimError> {
+        Ok(None)
+    }
+    fn correct(
+        &mut self,
+        _: &Kinematics,
+        _: f64,
+        _: f64,
+        _: (V3, V3),
+    ) -> Result<Option<BodyState>, SimError> {
+        Ok(None)
+    }
+    fn accept(&mut self, _: (V3, V3)) {}
+    fn wing_near(
+        &self,
+        kin: &Kinematics,
+        _: f64,
+        tau: f64,
+        detail: Detail,
+        ws: &mut WingState,
+    ) -> Result<(), NumericalError> {
+        kin.evaluate_detail(tau, detail, ws)
+    }
+    fn reference(&self, kin: &Kinematics) -> (V3, V3) {
+        (V3::new(kin.body.speed, 0.0, 0.0), V3::zeros())
+    }
+    fn state(&self) -> Option<BodyState> {
+        None
+    }
+    fn step_path(&self) -> Option<[BodyState; 2]> {
+        None
+    }
+}
+
+/// Everything the loads depend on at the end of a step: gait, body, aerodynamic state, wing
+/// state and inputs. The wake is not part of it: in this model it is moved and shed but never
+/// feeds back on the loads (the lifting line's Wagner states carry the wake's effect on the
+/// wing, §5), so a copy of a plant stepped forward predicts the run's loads and body exactly
+/// (the reference governor's rollouts, [`crate::dynamics::Predictor`]).
+#[derive(Clone)]
+pub(crate) struct Plant<B> {
+    /// The kinematics in effect (free flight: the gait of the current cycle's primer).
+    pub kin: Kinematics,
+    /// The body's motion.
+    pub body: B,
+    /// Aerodynamic state ξ = (Γ, λ1, λ2).
+    pub xi: Vec<f64>,
+    integrator: RosenbrockW,
+    /// Wing state (full detail), lifting-line input and outputs at the current time.
+    pub ws0: WingState,
+    pub in0: AeroInput,
+    pub out: AeroOutputs,
+    ws1: WingState,
+    in1: AeroInput,
+    ws_a: WingState,
+    in_stage: [AeroInput; 3],
+    /// Steps taken; the time step Δt \[s\].
+    pub step: usize,
+    pub dt: f64,
+}
+
+impl<B: BodyMotion> Plant<B> {
+    /// The plant at t = 0 (ξ = 0, the impulsive start) and the record of t = 0.
+    pub fn new(
+        kin: Kinematics,
+        ll: &LiftingLine,
+        body: B,
+        dt: f64,
+    ) -> Result<(Self, StepRecord), SimError> {
+        let mut p = Self {
+            xi: vec![0.0; ll.state_len()],
+            integrator: RosenbrockW::new(ll, dt),
+            ws0: WingState::default(),
+            in0: AeroInput::default(),
+            out: AeroOutputs::default(),
+            ws1: WingState::default(),
+            in1: AeroInput::default(),
+            ws_a: WingState::default(),
+            in_stage: Default::default(),
+            step: 0,
+            dt,
+            kin,
+            body,
+        };
+        p.body
+            .wing_near(&p.kin, 0.0, 0.0, Detail::Full, &mut p.ws0)?;
+        fill_input(&p.ws0, &ll.params, &mut p.in0);
+        ll.outputs(&p.xi, &p.in0, &mut p.out);
+        let rates = load_rates(ll, &p.ws0, dt, &mut |tau, ws| {
+            p.body.wing_near(&p.kin, 0.0, tau, Detail::Elements, ws)
+        })?;
+        let rec = record(
+            0,
+            &p.ws0,
+            ll,
+            &p.out,
+            &p.in0,
+            &rates,
+            p.body.reference(&p.kin),
+        );
+        p.body.accept((rec.force, rec.moment));
+        Ok((p, rec))
+    }
+
+    /// Re-evaluates the wing state and input at the current time (after the gait or the body
+    /// changed at a cycle boundary, free flight).
+    pub fn refresh(&mut self, ll: &LiftingLine) -> Result<(), NumericalError> {
+        let t = self.ws0.t;
+        self.body
+            .wing_near(&self.kin, t, t, Detail::Full, &mut self.ws0)?;
+        fill_input(&self.ws0, &ll.params, &mut self.in0);
+        ll.outputs(&self.xi, &self.in0, &mut self.out);
+        Ok(())
+    }
+
+    /// One step t0 → t1 = t0 + Δt; returns the record at t1 (the one assembly of the step's
+    /// loads, [`record`]). With a moving body (free flight, DESIGN.md §8):
+    /// 1. predictor: the body's path over the step from the loads of the last two steps;
+    /// 2. ξ advanced by one Rosenbrock-W step ([`crate::integrator`]) with the kinematic
+    ///    inputs of the predicted body (exact at t0 + Δt/2 and t1, the quadratic through
+    ///    t0, t0 + Δt/2, t1 at the inner stage times, error O(Δt³));
+    /// 3. loads at t1 on the predicted body;
+    /// 4. corrector: the body again from t0 with the load linear between t0 and t1, the wing
+    ///    and the loads at t1 re-evaluated on it (the added-mass rates of step 3 reused: the
+    ///    two body states differ by O(Δt³)).
+    ///
+    /// A prescribed body skips 1 and 4, and its inputs are exact at every stage time.
+    pub fn step(&mut self, ll: &LiftingLine) -> Result<StepRecord, SimError> {
+        let dt = self.dt;
+        self.step += 1;
+        let step = self.step;
+        let t0 = (step - 1) as f64 * dt;
+        let t1 = t0 + dt;
+        let kin = &self.kin;
+        let aero = &ll.params;
+        match self.body.predict(kin, t0, dt)? {
+            None => {
+                kin.evaluate_into(t1, &mut self.ws1)?;
+                fill_input(&self.ws1, aero, &mut self.in1);
+                for (s, inp) in self.in_stage[..2].iter_mut().enumerate() {
+                    kin.evaluate_detail(
+                        t0 + STAGE_TIMES[s + 1] * dt,
+                        Detail::Elements,
+                        &mut self.ws_a,
+                    )?;
+                    fill_input(&self.ws_a, aero, inp);
+                }
+            }
+            Some([half, end]) => {
+                kin.evaluate_with_body(t0 + 0.5 * dt, Detail::Elements, &half, &mut self.ws_a)?;
+                let [a, b, mid] = &mut self.in_stage;
+                fill_input(&self.ws_a, aero, mid);
+                kin.evaluate_with_body(t1, Detail::Elements, &end, &mut self.ws1)?;
+                fill_input(&self.ws1, aero, &mut self.in1);
+                for (inp, tau) in [(a, STAGE_TIMES[1]), (b, STAGE_TIMES[2])] {
+                    quadratic_input([&self.in0, &*mid, &self.in1], tau, inp);
+                }
+            }
+        }
+        let [s1, s2, _] = &self.in_stage;
+        self.integrator
+            .step(ll, &mut self.xi, [&self.in0, s1, s2, &self.in1]);
+        check_state(&self.xi, ll.n, step, t1)?;
+        ll.outputs(&self.xi, &self.in1, &mut self.out);
+        check_circulation(&self.out.gamma, &self.in1, ll, step, t1)?;
+        let body = &self.body;
+        let rates = load_rates(ll, &self.ws1, dt, &mut |tau, ws| {
+            body.wing_near(kin, t1, tau, Detail::Elements, ws)
+        })?;
+        let mut rec = record(
+            step,
+            &self.ws1,
+            ll,
+            &self.out,
+            &self.in1,
+            &rates,
+            body.reference(kin),
+        );
+        if let Some(b1) = self.body.correct(kin, t0, dt, (rec.force, rec.moment))? {
+            kin.evaluate_with_body(t1, Detail::Full, &b1, &mut self.ws1)?;
+            fill_input(&self.ws1, aero, &mut self.in1);
+            ll.outputs(&self.xi, &self.in1, &mut self.out);
+            rec = record(
+                step,
+                &self.ws1,
+                ll,
+                &self.out,
+                &self.in1,
+                &rates,
+                self.body.reference(kin),
+            );
+        }
+        self.body.accept((rec.force, rec.moment));
+        std::mem::swap(&mut self.ws0, &mut self.ws1);
+        std::mem::swap(&mut self.in0, &mut self.in1);
+        Ok(rec)
+    }
+}
+
+/// The input at the fraction `tau` of a step from the quadratic through its values at the
+/// step's start, middle and end.
+fn quadratic_input(nodes: [&AeroInput; 3], tau: f64, out: &mut AeroInput) {
+    let w = [
+        2.0 * (tau - 0.5) * (tau - 1.0),
+        -4.0 * tau * (tau - 1.0),
+        2.0 * tau * (tau - 0.5),
+    ];
+    let len = nodes[0].airspeed.len();
+    out.airspeed.clear();
+    out.normal_velocity.clear();
+    for i in 0..len {
+        out.airspeed
+            .push((0..3).map(|j| w[j] * nodes[j].airspeed[i]).sum());
+        out.normal_velocity
+            .push((0..3).map(|j| w[j] * nodes[j].normal_velocity[i]).sum());
+    }
+}
+
+/// What [`run`] returns besides the plant: records, snapshots and the wake.
+pub(crate) struct Run {
+    pub records: Vec<StepRecord>,
+    pub snapshots: Vec<Snapshot>,
+    pub wake: Wake,
+}
+
+impl Run {
+    /// The run's [`SimulationResult`] with the plant's final wing.
+    pub fn into_result<B>(self, plant: Plant<B>) -> SimulationResult {
+        SimulationResult {
+            elements: plant.kin.elements.clone(),
+            wing: plant.kin.wing,
+            time_step: plant.dt,
+            substeps: 1,
+            records: self.records,
+            snapshots: self.snapshots,
+            final_wing: plant.ws0,
+            final_wake: self.wake,
+        }
+    }
+}
+
+/// The one time loop of constrained and free flight (the module docs' steps 1–4): `plant`
+/// (fresh from [`Plant::new`]) is stepped `case.solver.steps` times, its wake moved by
+/// [`crate::wake_step`] on the wing's path (the prescribed kinematics, or the free body's
+/// corrected path at the half steps) and shed. `between` runs after each step's wake and
+/// snapshot (free flight: the trajectory sample and the primer policy at a cycle end).
+pub(crate) fn run<B: BodyMotion>(
+    case: &CaseParams,
+    ll: &LiftingLine,
+    plant: &mut Plant<B>,
+    rec0: StepRecord,
+    mirror: bool,
+    speed: f64,
+    between: &mut dyn FnMut(&mut Plant<B>) -> Result<(), SimError>,
+    observer: &mut dyn FnMut(Progress),
+) -> Result<Run, SimError> {
+    let n = ll.n;
+    let dt = plant.dt;
+    let steps = case.solver.steps;
     let mut scratch = AeroOutputs::default();
     let mut records = Vec::with_capacity(steps + 1);
+    records.push(rec0);
     let mut snapshots = Vec::new();
     let mut wake = Wake::new(n + 1);
     wake.ring_circulation = case.wake.ring_circulation;
-    let mirror = case.uses_mirror_symmetry();
     let mut segments = Segments::default();
-
-    let mut ws0 = kin.evaluate(0.0)?;
-    let mut ws1 = WingState::default();
-    let mut in0 = AeroInput::default();
-    let mut in1 = AeroInput::default();
-    fill_input(&ws0, &case.aero, &mut in0);
-
-    ll.outputs(&xi, &in0, &mut scratch);
-    records.push(record(0, &kin, &ws0, &ll, &scratch, &in0, dt)?);
+    // The free body's corrected path at every half step (index 2m = step m), for the wake's
+    // stage times; `None` for a prescribed body.
+    let mut path: Option<Vec<BodyState>> = plant.body.state().map(|b| vec![b]);
     if case.wake.mode != WakeMode::Off {
-        wake.shed(0, &ws0.edge_trailing, &scratch.gamma);
+        wake.shed(0, &plant.ws0.edge_trailing, &plant.out.gamma);
     }
     let mut next_snapshot = case.snapshot_steps.iter().peekable();
     while next_snapshot.peek().is_some_and(|&&s| s == 0) {
         next_snapshot.next();
         snapshots.push(snapshot(
             0,
-            &ws0,
-            &scratch.gamma,
+            &plant.ws0,
+            &plant.out.gamma,
             &wake,
             case,
             mirror,
             &mut segments,
         ));
     }
-
-    let mut integrator = RosenbrockW::new(&ll, dt);
-    let mut ws_a = WingState::default();
-    let mut in_stage = [AeroInput::default(), AeroInput::default()];
     let k = case.wake.shed_interval.max(1);
     let mut wake_velocity: Option<(Option<Vec<V3>>, usize)> = None;
     let mut far_wake = FarWakeState::default();
-    let stepper = WakeStepper {
-        kin: &kin,
-        params: &case.wake,
-        mirror,
-        time_step: dt,
-        speed: case.body.speed,
-    };
     for step in 1..=steps {
         let t0 = (step - 1) as f64 * dt;
         // 1. Wake velocity from the lattice at t0 (before the wing moves), at the start of each
@@ -292,6 +592,7 @@ pub fn simulate(
                 _ => 0,
             };
             let first_free_row = wake.first_row_shed_at_or_after(frozen_before);
+            let stepper = wake_stepper(case, &plant.kin, mirror, dt, speed, path.as_deref());
             // A snapshot taken at the end of the previous step holds the same lattice's
             // velocities at every point: reuse them.
             let reused = match snapshots.last() {
@@ -307,9 +608,9 @@ pub fn simulate(
             let u = match reused {
                 Some(u) => Some(u),
                 None if !uses_stages(case.wake.integrator) => {
-                    ll.outputs(&xi, &in0, &mut scratch);
+                    ll.outputs(&plant.xi, &plant.in0, &mut scratch);
                     let bound = BoundLattice {
-                        quarter_chord: &ws0.edge_quarter_chord,
+                        quarter_chord: &plant.ws0.edge_quarter_chord,
                         gamma: &scratch.gamma,
                     };
                     lattice_segments(&wake, &bound, &case.wake, step - 1, dt, &mut segments);
@@ -318,34 +619,26 @@ pub fn simulate(
                 None => None,
             };
             if let Some(u) = &u {
-                check_wake_velocity(u, &in0, case.body.speed, n + 1, step, t0)?;
+                check_wake_velocity(u, &plant.in0, speed, n + 1, step, t0)?;
             }
             wake_velocity = Some((u, first_free_row));
         }
 
-        // 2. ξ advanced by one Rosenbrock-W step (crate::integrator), with the kinematic
-        //    inputs exact at its stage times (t1's are the loads' inputs as well).
-        kin.evaluate_into(t0 + dt, &mut ws1)?;
-        fill_input(&ws1, &case.aero, &mut in1);
-        for (s, inp) in in_stage.iter_mut().enumerate() {
-            kin.evaluate_detail(t0 + STAGE_TIMES[s + 1] * dt, Detail::Elements, &mut ws_a)?;
-            fill_input(&ws_a, &case.aero, inp);
+        // 2.–3. The plant's step: body (if free), ξ, loads at t1.
+        records.push(plant.step(ll)?);
+        if let (Some(path), Some(p)) = (&mut path, plant.body.step_path()) {
+            path.extend(p);
         }
-        integrator.step(&ll, &mut xi, [&in0, &in_stage[0], &in_stage[1], &in1]);
-        check_state(&xi, n, step, t0 + dt)?;
-
-        // 3. Loads at t1.
-        ll.outputs(&xi, &in1, &mut scratch);
-        check_circulation(&scratch.gamma, &in1, &ll, step, t0 + dt)?;
-        records.push(record(step, &kin, &ws1, &ll, &scratch, &in1, dt)?);
 
         // 4. Wake motion (one wake step Δt_w = k Δt) and shedding, every k-th step.
         if case.wake.mode != WakeMode::Off && step.is_multiple_of(k) {
             match wake_velocity.take() {
                 Some((u, first_free_row)) if uses_stages(case.wake.integrator) => {
+                    let stepper =
+                        wake_stepper(case, &plant.kin, mirror, dt, speed, path.as_deref());
                     stepper.step(
                         &mut wake,
-                        &in1,
+                        &plant.in0,
                         &records,
                         step,
                         k,
@@ -358,7 +651,7 @@ pub fn simulate(
                 Some((Some(u), first_free_row)) => wake.advance(&u, k as f64 * dt, first_free_row),
                 _ => {}
             }
-            wake.shed(step, &ws1.edge_trailing, &scratch.gamma);
+            wake.shed(step, &plant.ws0.edge_trailing, &plant.out.gamma);
             wake.drop_aged(case.wake.age_limit, step);
             if let Some(rollup) = &case.wake.rollup
                 && wake.roll_up(rollup, step as f64 * dt, dt, mirror) > 0
@@ -368,120 +661,48 @@ pub fn simulate(
                 far_wake.clear();
             }
         }
-        std::mem::swap(&mut ws0, &mut ws1);
-        std::mem::swap(&mut in0, &mut in1);
         while next_snapshot.peek().is_some_and(|&&s| s == step) {
             next_snapshot.next();
             snapshots.push(snapshot(
                 step,
-                &ws0,
-                &scratch.gamma,
+                &plant.ws0,
+                &plant.out.gamma,
                 &wake,
                 case,
                 mirror,
                 &mut segments,
             ));
         }
+        between(plant)?;
         observer(Progress {
             step,
             steps,
             wake_points: wake.points.len(),
         });
     }
-    Ok(SimulationResult {
-        elements,
-        wing,
-        time_step: dt,
-        substeps: 1,
+    Ok(Run {
         records,
         snapshots,
-        final_wing: ws0,
-        final_wake: wake,
+        wake,
     })
 }
 
-/// RK4 stability limit used for the sub-step choice: |h λ| ≤ 2 (the stability region of RK4
-/// reaches 2.78 on the negative real axis and 2.83 on the imaginary axis).
-pub const RK4_STABILITY_LIMIT: f64 = 2.0;
-
-/// Largest allowed number of sub-steps per output step.
-pub const MAX_SUBSTEPS: usize = 4096;
-
-/// Number of RK4 sub-steps per output step that keeps the integration stable.
-///
-/// [`simulate`] no longer uses it (its Rosenbrock-W integrator, [`crate::integrator`], is not
-/// limited by the stiffness); the free-flight mode of [`crate::dynamics`] still integrates the
-/// lifting line with RK4 sub-steps and chooses them here.
-///
-/// The ULLT state space is stiff: the Prandtl downwash feeds a tip element's circulation back on
-/// itself on the time scale Δs_tip/U, and cosine spacing makes the tip elements very narrow
-/// (Δs_tip ≈ L π²/(4n²)); the Fourier modes k ≈ n give rates ≈ ½ a0 Φ(0) U n²/(2L). The
-/// system is linear in ξ, `dξ/dt = A(U) ξ + B w`, so its spectral radius ρ is estimated by power
-/// iteration on A (the derivative with w = 0) at the largest airspeed each element sees over the
-/// run (a scan of the kinematics at every output step), with a 25 % safety margin. The sub-step
-/// is then h = Δt/m with m = ⌈1.25 ρ Δt / 2⌉.
-pub fn stable_substeps(
-    kin: &Kinematics,
-    ll: &LiftingLine,
-    aero: &AeroParams,
-    dt: f64,
-    steps: usize,
-    scratch: &mut AeroOutputs,
-) -> Result<usize, NumericalError> {
-    let n = ll.n;
-    let mut u_max = vec![aero.min_airspeed; n];
-    let mut ws = WingState::default();
-    let mut input = AeroInput::default();
-    let samples = steps.clamp(1, 400);
-    for k in 0..=samples {
-        let t = dt * steps as f64 * k as f64 / samples as f64;
-        kin.evaluate_detail(t, Detail::Elements, &mut ws)?;
-        fill_input(&ws, aero, &mut input);
-        for (m, u) in u_max.iter_mut().zip(&input.airspeed) {
-            *m = m.max(*u);
-        }
+fn wake_stepper<'a>(
+    case: &'a CaseParams,
+    kin: &'a Kinematics,
+    mirror: bool,
+    time_step: f64,
+    speed: f64,
+    body_path: Option<&'a [BodyState]>,
+) -> WakeStepper<'a> {
+    WakeStepper {
+        kin,
+        params: &case.wake,
+        mirror,
+        time_step,
+        speed,
+        body_path,
     }
-    let input = AeroInput {
-        airspeed: u_max,
-        normal_velocity: vec![0.0; n],
-    };
-    // Power iteration: ρ ≈ geometric mean growth of ‖A^k x‖ over the last iterations.
-    let len = ll.state_len();
-    let mut x: Vec<f64> = (0..len)
-        .map(|i| 1.0 + 0.37 * ((i * 7919) % 13) as f64)
-        .collect();
-    let mut y = vec![0.0; len];
-    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
-    let nx = norm(&x);
-    x.iter_mut().for_each(|v| *v /= nx);
-    let (iterations, averaged) = (80, 40);
-    let mut log_growth = 0.0;
-    for it in 0..iterations {
-        ll.derivative(&x, &input, scratch, &mut y);
-        let g = norm(&y);
-        if !(g > 0.0 && g.is_finite()) {
-            return Ok(1);
-        }
-        if it >= iterations - averaged {
-            log_growth += g.ln();
-        }
-        for (a, b) in x.iter_mut().zip(&y) {
-            *a = b / g;
-        }
-    }
-    let rho = (log_growth / averaged as f64).exp();
-    let m = (1.25 * rho * dt / RK4_STABILITY_LIMIT).ceil().max(1.0);
-    if m > MAX_SUBSTEPS as f64 {
-        return Err(NumericalError::Exploded {
-            quantity: "RK4 sub-steps needed for stability",
-            step: 0,
-            time: 0.0,
-            element: 0,
-            value: m,
-            limit: MAX_SUBSTEPS as f64,
-        });
-    }
-    Ok(m as usize)
 }
 
 /// Any failure of [`simulate`].
@@ -600,45 +821,61 @@ fn check_circulation(
     Ok(())
 }
 
+/// dw_mid/dt and the rate of the chordwise normal-velocity gradient g = 2 (w_¾ − w_mid) of
+/// each element at the wing state `ws` (for the added-mass force and the non-circulatory
+/// couple, crate::aero), by centred differences over ±δ, δ = 10⁻⁴ Δt, of the normal velocities
+/// of `wing_at(t ± δ)` (the prescribed kinematics, exact; or the free body extrapolated at its
+/// own rates, see [`crate::dynamics::free_flight`]). Zero without added mass or fluid.
+fn load_rates(
+    ll: &LiftingLine,
+    ws: &WingState,
+    dt: f64,
+    wing_at: &mut dyn FnMut(f64, &mut WingState) -> Result<(), NumericalError>,
+) -> Result<Vec<(f64, f64)>, NumericalError> {
+    if !(ll.params.added_mass && ll.params.density > 0.0) {
+        return Ok(vec![(0.0, 0.0); ll.n]);
+    }
+    let h = 1e-4 * dt;
+    let (mut wp, mut wm) = (WingState::default(), WingState::default());
+    wing_at(ws.t + h, &mut wp)?;
+    wing_at(ws.t - h, &mut wm)?;
+    Ok((0..ll.n)
+        .map(|i| {
+            let ((mp, gp), (mm, gm)) = (normal_velocities(&wp, i), normal_velocities(&wm, i));
+            ((mp - mm) / (2.0 * h), (gp - gm) / (2.0 * h))
+        })
+        .collect())
+}
+
+/// w_mid and g = 2 (w_¾ − w_mid) of element `i`.
+fn normal_velocities(s: &WingState, i: usize) -> (f64, f64) {
+    let w_mid = s.vrel_mid_chord[i].dot(&s.normal[i]);
+    (
+        w_mid,
+        2.0 * (s.vrel_three_quarter_chord[i].dot(&s.normal[i]) - w_mid),
+    )
+}
+
+/// The step's loads and record (the one assembly of constrained and free flight): the element
+/// forces of §5 (circulatory and profile drag at the quarter chord, added mass at mid-chord)
+/// and the non-circulatory couple, summed into the force, the moment about the body origin
+/// and the power relative to `reference` = (velocity, angular velocity) of the reference
+/// motion, inertial ([`StepRecord::aero_power`]); `rates` from [`load_rates`].
 fn record(
     step: usize,
-    kin: &Kinematics,
     ws: &WingState,
     ll: &LiftingLine,
     out: &AeroOutputs,
     input: &AeroInput,
-    dt: f64,
-) -> Result<StepRecord, NumericalError> {
-    // dw_mid/dt and the rate of the chordwise normal-velocity gradient g = 2 (w_¾ − w_mid) by
-    // centred differences of the analytic normal velocities (for the added-mass force and the
-    // non-circulatory couple, crate::aero).
-    let normal = |s: &WingState, i: usize| {
-        let w_mid = s.vrel_mid_chord[i].dot(&s.normal[i]);
-        (
-            w_mid,
-            2.0 * (s.vrel_three_quarter_chord[i].dot(&s.normal[i]) - w_mid),
-        )
-    };
-    let rates: Vec<(f64, f64)> = if ll.params.added_mass {
-        let h = 1e-4 * dt;
-        let (mut wp, mut wm) = (WingState::default(), WingState::default());
-        kin.evaluate_detail(ws.t + h, Detail::Elements, &mut wp)?;
-        kin.evaluate_detail(ws.t - h, Detail::Elements, &mut wm)?;
-        (0..ll.n)
-            .map(|i| {
-                let ((mp, gp), (mm, gm)) = (normal(&wp, i), normal(&wm, i));
-                ((mp - mm) / (2.0 * h), (gp - gm) / (2.0 * h))
-            })
-            .collect()
-    } else {
-        vec![(0.0, 0.0); ll.n]
-    };
+    rates: &[(f64, f64)],
+    reference: (V3, V3),
+) -> StepRecord {
     let mut force = V3::zeros();
     let mut moment = V3::zeros();
     let mut aero_power = 0.0;
     for i in 0..ll.n {
         let (accel, gradient_rate) = rates[i];
-        let gradient = normal(ws, i).1;
+        let gradient = normal_velocities(ws, i).1;
         let f = ll.element_force(
             i,
             input.airspeed[i],
@@ -660,9 +897,10 @@ fn record(
             + f.added_mass.dot(&ws.vrel_mid_chord[i])
             + couple.dot(&ws.e_span[i]) * pitch_rate;
     }
-    // Relative to uniform flight at U along +x (StepRecord::aero_power).
-    aero_power += force.x * kin.body.speed;
-    Ok(StepRecord {
+    // Relative to the reference motion (StepRecord::aero_power): + F·v_ref + M·ω_ref.
+    let (v_ref, w_ref) = reference;
+    aero_power += force.dot(&v_ref) + moment.dot(&w_ref);
+    StepRecord {
         step,
         t: ws.t,
         phase: ws.phase,
@@ -675,7 +913,7 @@ fn record(
         left_tip: ws.left_tip,
         left_tip_velocity: ws.left_tip_velocity,
         aero_power,
-    })
+    }
 }
 
 /// Wing + wake segments at time step `step`, with grown cores if the case asks for them.

@@ -48,7 +48,7 @@
 use crate::aero::AeroInput;
 use crate::biot_savart::Segments;
 use crate::field::FieldParams;
-use crate::kinematics::{Detail, Kinematics, V3, WingState};
+use crate::kinematics::{BodyState, Detail, Kinematics, V3, WingState};
 use crate::simulation::{SimError, StepRecord, check_wake_velocity};
 use crate::wake::{BoundLattice, CoreGrowth, FarWake, Wake, WakeIntegrator, WakeParams};
 
@@ -62,6 +62,10 @@ pub(crate) struct WakeStepper<'a> {
     pub time_step: f64,
     /// Flight speed \[m/s\] (bound of the wake-velocity check).
     pub speed: f64,
+    /// A free body's path at every half step (index 2m = step m, 2m + 1 = m + ½; the stage
+    /// times of RK3 and RK4 all fall on these), which the wing then rides instead of the
+    /// prescribed [`Kinematics::body`] (free flight, [`crate::dynamics`]); `None`: prescribed.
+    pub body_path: Option<&'a [BodyState]>,
 }
 
 impl WakeStepper<'_> {
@@ -180,7 +184,13 @@ impl WakeStepper<'_> {
         } else {
             tau * dt
         };
-        self.kin.evaluate_detail(t_kin, Detail::Full, ws)?;
+        match self.body_path {
+            None => self.kin.evaluate_detail(t_kin, Detail::Full, ws)?,
+            Some(path) => {
+                let body = &path[(2.0 * tau).round() as usize];
+                self.kin.evaluate_with_body(t_kin, Detail::Full, body, ws)?
+            }
+        }
         gamma_at(records, tau, gamma);
         Ok(tau * dt)
     }

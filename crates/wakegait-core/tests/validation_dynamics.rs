@@ -191,9 +191,16 @@ fn one_cycle_with_air(steps_per_cycle: usize) -> (f64, f64) {
     (s.euler[1], s.body.position.z)
 }
 
+/// The one time loop's free-flight step (ξ by Rosenbrock-W, the body by the predictor–
+/// corrector, `wakegait_core::simulation`) converges in Δt. At T/50–T/200 the Rosenbrock-W
+/// error of the unresolved stiff tip modes (16 elements) is not yet asymptotic: the height's
+/// error changes sign between T/50 and T/100 (measured: differences 3.6e-5, 1.7e-6, 1.6e-6 m
+/// for T/50→100→200→400), so the order is checked from T/200 on, where it is the scheme's
+/// 2 (ratios ≈ 3–3.6 per halving); the default step (T/100) is checked against the finest
+/// for its absolute error.
 #[test]
 fn partitioned_scheme_converges_in_the_time_step() {
-    let runs: Vec<(f64, f64)> = [50, 100, 200, 400]
+    let runs: Vec<(f64, f64)> = [100, 200, 400, 800, 1600]
         .iter()
         .map(|&m| one_cycle_with_air(m))
         .collect();
@@ -201,9 +208,9 @@ fn partitioned_scheme_converges_in_the_time_step() {
         .windows(2)
         .map(|w| ((w[1].0 - w[0].0).abs(), (w[1].1 - w[0].1).abs()))
         .collect();
-    println!("pitch, z after one cycle: {runs:?}");
+    println!("pitch, z after one cycle at T/100 .. T/1600: {runs:?}");
     println!("successive differences: {d:?}");
-    for k in 0..2 {
+    for k in 1..3 {
         println!(
             "ratio {k}: pitch {:.2}, z {:.2}",
             d[k].0 / d[k + 1].0,
@@ -214,7 +221,10 @@ fn partitioned_scheme_converges_in_the_time_step() {
             "differences must shrink at least 2x per halving: {d:?}"
         );
     }
-    // At T/200 → T/400 the change is below 1e-4 rad and 1e-4 m (of a pitch-down of tens of
-    // degrees and a ~1.1 m fall in the cycle: the paper case's robot cannot carry itself).
-    assert!(d[2].0 < 1e-4 && d[2].1 < 1e-4, "{d:?}");
+    // The default step's error (T/100 against T/1600) is below 1e-4 rad and 1e-4 m, of a
+    // pitch-down of tens of degrees and a ~1.1 m fall in the cycle (the paper case's robot
+    // cannot carry itself).
+    let (fine, default) = (runs[4], runs[0]);
+    let e = ((default.0 - fine.0).abs(), (default.1 - fine.1).abs());
+    assert!(e.0 < 1e-4 && e.1 < 1e-4, "{e:?}");
 }

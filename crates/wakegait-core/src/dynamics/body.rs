@@ -24,19 +24,17 @@
 //! and yaw ψ (positive: nose to the left, about +z). Body rates (p, q, r) are the components
 //! of ω_B on the body axes x (forward), y (left), z (up); a positive q pitches the nose down.
 //!
-//! `LoadModel::record` sums the element forces of §5 (circulatory at the quarter chord, added mass at the
-//! mid chord) into the force, the moment about the body origin and the aerodynamic power
+//! The loads on the body are those of the one step assembly of [`crate::simulation`] (the
+//! element forces of §5 with profile drag and the non-circulatory couple), with the power
 //! relative to the body's rigid motion; the added-mass dw/dt is a central difference over
-//! ±10⁻⁴ Δt with the body extrapolated at its own rates (see [`crate::dynamics::free_flight`]
-//! for what that leaves out).
+//! ±10⁻⁴ Δt with the body extrapolated at its own rates ([`extrapolate`]; see
+//! [`crate::dynamics::free_flight`] for what that leaves out).
 
 use nalgebra::{Matrix3, UnitQuaternion};
 
 use super::mass::{Composite, MassProperties, composite};
 use crate::NumericalError;
-use crate::aero::{AeroInput, AeroOutputs, LiftingLine};
-use crate::kinematics::{BodyState, Detail, Kinematics, ShapeState, V3, WingState};
-use crate::simulation::StepRecord;
+use crate::kinematics::{BodyState, Kinematics, ShapeState, V3};
 
 /// Roll, pitch, yaw of R = R_z(ψ) R_y(−θ) R_x(φ) \[rad\].
 pub fn euler_angles(r: &Matrix3<f64>) -> [f64; 3] {
@@ -230,91 +228,6 @@ pub(super) fn extrapolate(b: &BodyState, accel: V3, alpha: V3, h: f64) -> BodySt
         attitude: b.attitude * dr,
         velocity: b.velocity + accel * h,
         angular_velocity: b.angular_velocity + alpha * h,
-    }
-}
-
-/// What the loads need that is fixed for a run: the lifting line and the output step Δt \[s\]
-/// (the added-mass difference quotient spans ±10⁻⁴ Δt).
-pub(super) struct LoadModel<'a> {
-    pub(super) ll: &'a LiftingLine,
-    pub(super) dt: f64,
-}
-
-impl LoadModel<'_> {
-    /// Loads and the step record at one instant (as `simulation`'s constrained record): wing
-    /// state `ws` of body state `body` under the gait of `kin`, the lifting line's inputs and
-    /// outputs `aero` there. The added-mass dw/dt is taken from `accel_cache` if set, else
-    /// computed with the body extrapolated at its own velocity and rate (its linear and
-    /// angular accelerations left out, see [`crate::dynamics::free_flight`]) and cached.
-    pub(super) fn record(
-        &self,
-        kin: &Kinematics,
-        step: usize,
-        ws: &WingState,
-        body: &BodyState,
-        aero: (&AeroInput, &AeroOutputs),
-        accel_cache: &mut Option<Vec<f64>>,
-    ) -> Result<StepRecord, NumericalError> {
-        let (ll, dt) = (self.ll, self.dt);
-        let (input, out) = aero;
-        let accel = if let Some(a) = accel_cache.take() {
-            a
-        } else if ll.params.added_mass && ll.params.density > 0.0 {
-            let h = 1e-4 * dt;
-            let (mut wp, mut wm) = (WingState::default(), WingState::default());
-            // The body's accelerations are left out of dw/dt (module docs of `free_flight`).
-            let bp = extrapolate(body, V3::zeros(), V3::zeros(), h);
-            let bm = extrapolate(body, V3::zeros(), V3::zeros(), -h);
-            kin.evaluate_with_body(ws.t + h, Detail::Elements, &bp, &mut wp)?;
-            kin.evaluate_with_body(ws.t - h, Detail::Elements, &bm, &mut wm)?;
-            (0..ll.n)
-                .map(|i| {
-                    (wp.vrel_mid_chord[i].dot(&wp.normal[i])
-                        - wm.vrel_mid_chord[i].dot(&wm.normal[i]))
-                        / (2.0 * h)
-                })
-                .collect()
-        } else {
-            vec![0.0; ll.n]
-        };
-        let mut force = V3::zeros();
-        let mut moment = V3::zeros();
-        let mut aero_power = 0.0;
-        *accel_cache = Some(accel.clone());
-        for i in 0..ll.n {
-            let f = ll.element_force(
-                i,
-                input.airspeed[i],
-                out.lift_coefficient[i],
-                &ws.vrel_quarter_chord[i],
-                (&ws.e_chord[i], &ws.e_span[i], &ws.normal[i]),
-                accel[i],
-                // g = 2 (w_¾ − w_mid): the leading-edge suction of a pitching section.
-                2.0 * (ws.vrel_three_quarter_chord[i] - ws.vrel_mid_chord[i]).dot(&ws.normal[i]),
-            );
-            force += f.circulatory + f.added_mass;
-            moment += (ws.quarter_chord[i] - ws.body_position).cross(&f.circulatory)
-                + (ws.mid_chord[i] - ws.body_position).cross(&f.added_mass);
-            aero_power += f.circulatory.dot(&ws.vrel_quarter_chord[i])
-                + f.added_mass.dot(&ws.vrel_mid_chord[i]);
-        }
-        // Relative to the body's rigid motion (StepRecord::aero_power): + F·ṗ_b + M_b·ω.
-        aero_power +=
-            force.dot(&body.velocity) + moment.dot(&(body.attitude * body.angular_velocity));
-        Ok(StepRecord {
-            step,
-            t: ws.t,
-            phase: ws.phase,
-            left: ws.left,
-            right: ws.right,
-            left_tip: ws.left_tip,
-            left_tip_velocity: ws.left_tip_velocity,
-            force,
-            moment,
-            gamma: out.gamma.clone(),
-            lift_coefficient: out.lift_coefficient.clone(),
-            aero_power,
-        })
     }
 }
 

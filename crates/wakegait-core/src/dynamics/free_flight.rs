@@ -26,14 +26,14 @@
 
 use crate::NumericalError;
 use crate::ParamError;
-use crate::aero::{AeroInput, AeroOutputs, LiftingLine};
-use crate::biot_savart::Segments;
+use crate::aero::LiftingLine;
 use crate::geometry::{BladeElements, Wing};
 use crate::kinematics::{BodyState, Detail, Kinematics, V3, WingState};
-use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, StepRecord, fill_input};
-use crate::wake::{AgeLimit, BoundLattice, Wake, WakeMode};
+use crate::simulation::{
+    BodyMotion, CaseParams, Plant, Progress, SimError, SimulationResult, StepRecord, run,
+};
 
-use super::body::{BodyModel, Load, LoadModel, MomentumState, euler_angles};
+use super::body::{BodyModel, Load, MomentumState, euler_angles, extrapolate};
 use super::mass::MassProperties;
 use super::primer::Primer;
 
@@ -93,130 +93,149 @@ pub struct FreeFlightResult {
     pub primers: Vec<Primer>,
 }
 
-/// Advances the aerodynamic state ξ over one output step Δt = `dt` with kinematic inputs at
-/// its start, middle and end, in `substeps` classical RK4 sub-steps (inputs between the nodes
-/// from the quadratic through them). The one call per step the free-flight loop makes into the
-/// aerodynamic integrator.
-pub fn advance_aero(
-    ll: &LiftingLine,
-    xi: &mut [f64],
-    dt: f64,
-    substeps: usize,
-    nodes: [&AeroInput; 3],
-) {
-    let n = xi.len();
-    let m = substeps.max(1);
-    let h = dt / m as f64;
-    let mut out = AeroOutputs::default();
-    let mut k: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
-    let mut tmp = vec![0.0; n];
-    let mut inp: [AeroInput; 3] = Default::default();
-    let quad = |tau: f64, out: &mut AeroInput| {
-        let w = [
-            2.0 * (tau - 0.5) * (tau - 1.0),
-            -4.0 * tau * (tau - 1.0),
-            2.0 * tau * (tau - 0.5),
-        ];
-        let len = nodes[0].airspeed.len();
-        out.airspeed.resize(len, 0.0);
-        out.normal_velocity.resize(len, 0.0);
-        for i in 0..len {
-            out.airspeed[i] = (0..3).map(|j| w[j] * nodes[j].airspeed[i]).sum();
-            out.normal_velocity[i] = (0..3).map(|j| w[j] * nodes[j].normal_velocity[i]).sum();
+/// The free body of the one time loop ([`crate::simulation::Plant`]): the momentum state X,
+/// integrated by [`BodyModel::step`] (RK4, two half steps) under the load linear over the
+/// step: extrapolated from the last two steps' loads to predict, between t0's and the
+/// predicted t1's to correct (module docs).
+#[derive(Debug, Clone, Copy)]
+struct FreeBody {
+    mass: MassProperties,
+    gravity: f64,
+    x: MomentumState,
+    /// The body at the current time (after a prediction: the predicted one at t1).
+    body: BodyState,
+    /// Loads (force, moment about the body origin) at the last two steps.
+    load: (V3, V3),
+    load_prev: (V3, V3),
+    /// The corrected body at t0 + Δt/2 and t1 of the last step.
+    path: Option<[BodyState; 2]>,
+}
+
+impl FreeBody {
+    fn model<'a>(&'a self, kin: &'a Kinematics) -> BodyModel<'a> {
+        BodyModel {
+            mass: &self.mass,
+            gravity: self.gravity,
+            kin,
         }
-    };
-    for s in 0..m {
-        let tau = s as f64 / m as f64;
-        let dtau = 1.0 / m as f64;
-        let [i0, ih, i1] = &mut inp;
-        let (n0, nh, n1): (&AeroInput, &AeroInput, &AeroInput) = if m == 1 {
-            (nodes[0], nodes[1], nodes[2])
-        } else {
-            quad(tau, i0);
-            quad(tau + 0.5 * dtau, ih);
-            quad(tau + dtau, i1);
-            (i0, ih, i1)
+    }
+
+    /// The body's path over t0 → t0 + Δt under `load`: states at the half step and the end.
+    fn path_under(
+        &self,
+        kin: &Kinematics,
+        t0: f64,
+        dt: f64,
+        load: &Load,
+    ) -> Result<(MomentumState, [BodyState; 2]), NumericalError> {
+        let model = self.model(kin);
+        let (xh, x1) = model.step(t0, dt, &self.x, load)?;
+        let bh = model.derive(t0 + 0.5 * dt, &xh)?.body;
+        let b1 = model.derive(t0 + dt, &x1)?.body;
+        Ok((x1, [bh, b1]))
+    }
+}
+
+impl BodyMotion for FreeBody {
+    fn predict(
+        &mut self,
+        kin: &Kinematics,
+        t0: f64,
+        dt: f64,
+    ) -> Result<Option<[BodyState; 2]>, SimError> {
+        let ((f0, m0), (f_prev, m_prev)) = (self.load, self.load_prev);
+        let pred = Load {
+            force: f0,
+            moment: m0,
+            force_slope: (f0 - f_prev) / dt,
+            moment_slope: (m0 - m_prev) / dt,
         };
-        let [k1, k2, k3, k4] = &mut k;
-        ll.derivative(xi, n0, &mut out, k1);
-        axpy(xi, 0.5 * h, k1, &mut tmp);
-        ll.derivative(&tmp, nh, &mut out, k2);
-        axpy(xi, 0.5 * h, k2, &mut tmp);
-        ll.derivative(&tmp, nh, &mut out, k3);
-        axpy(xi, h, k3, &mut tmp);
-        ll.derivative(&tmp, n1, &mut out, k4);
-        for i in 0..n {
-            xi[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
+        let (_, path) = self.path_under(kin, t0, dt, &pred)?;
+        self.body = path[1];
+        Ok(Some(path))
     }
-}
 
-fn axpy(x: &[f64], a: f64, y: &[f64], out: &mut [f64]) {
-    for i in 0..x.len() {
-        out[i] = x[i] + a * y[i];
+    fn correct(
+        &mut self,
+        kin: &Kinematics,
+        t0: f64,
+        dt: f64,
+        (f1, m1): (V3, V3),
+    ) -> Result<Option<BodyState>, SimError> {
+        let (f0, m0) = self.load;
+        let corr = Load {
+            force: f0,
+            moment: m0,
+            force_slope: (f1 - f0) / dt,
+            moment_slope: (m1 - m0) / dt,
+        };
+        let (x1, path) = self.path_under(kin, t0, dt, &corr)?;
+        self.x = x1;
+        self.body = path[1];
+        self.path = Some(path);
+        Ok(Some(path[1]))
     }
-}
 
-fn check_finite(xi: &[f64], step: usize, time: f64, n: usize) -> Result<(), NumericalError> {
-    if let Some(idx) = xi.iter().position(|v| !v.is_finite()) {
-        return Err(NumericalError::NonFinite {
-            quantity: "aerodynamic state ξ (free flight)",
-            step,
-            time,
-            element: idx % n,
-        });
+    fn accept(&mut self, load: (V3, V3)) {
+        self.load_prev = self.load;
+        self.load = load;
     }
-    Ok(())
+
+    fn wing_near(
+        &self,
+        kin: &Kinematics,
+        t: f64,
+        tau: f64,
+        detail: Detail,
+        ws: &mut WingState,
+    ) -> Result<(), NumericalError> {
+        // The body's accelerations are left out (module docs, "Added mass").
+        let body = if tau == t {
+            self.body
+        } else {
+            extrapolate(&self.body, V3::zeros(), V3::zeros(), tau - t)
+        };
+        kin.evaluate_with_body(tau, detail, &body, ws)
+    }
+
+    fn reference(&self, _: &Kinematics) -> (V3, V3) {
+        (
+            self.body.velocity,
+            self.body.attitude * self.body.angular_velocity,
+        )
+    }
+
+    fn state(&self) -> Option<BodyState> {
+        Some(self.body)
+    }
+
+    fn step_path(&self) -> Option<[BodyState; 2]> {
+        self.path
+    }
 }
 
 /// What is fixed for one free-flight run: the case, the free-flight parameters, the lifting
-/// line and the RK4 sub-step estimate of the aerodynamic state.
+/// line and the wing.
 struct Setup<'a> {
     case: &'a CaseParams,
     free: &'a FreeFlightParams,
     ll: LiftingLine,
     elements: BladeElements,
     wing: Wing,
-    dt: f64,
-    /// Sub-steps at the probe airspeed.
-    substeps: usize,
-    /// Fastest element airspeed of the probe cycle [m/s].
-    probe_airspeed: f64,
 }
 
-/// Everything the loads and the body depend on at the end of a step: the plant of the
-/// governor's rollouts. The wake is not part of it: in this model it is moved and shed but
-/// never feeds back on the loads (the lifting line's own Wagner states carry the wake's
-/// effect on the wing, §5), so a copy of this state stepped forward predicts the run exactly.
-#[derive(Clone)]
-struct Plant {
-    kin: Kinematics,
+/// The gait's cycles of a free-flight run: the primer of the current cycle, the cycles
+/// completed and the gait phase at t = 0.
+#[derive(Debug, Clone, Copy)]
+struct Cycles {
     primer: Primer,
-    body: BodyState,
-    x: MomentumState,
-    xi: Vec<f64>,
-    /// Loads (force, moment about the body origin) at the last two steps.
-    load: (V3, V3),
-    load_prev: (V3, V3),
-    /// Wing state and lifting-line input at the current time (after [`Plant::step`]).
-    ws0: WingState,
-    in0: AeroInput,
-    out: AeroOutputs,
-    /// After [`Plant::step`]: the wing state at the start of that step.
-    ws1: WingState,
-    ws_half: WingState,
-    in_half: AeroInput,
-    in1: AeroInput,
-    /// Steps taken, cycles completed, gait phase at t = 0.
-    step: usize,
     cycle: usize,
     phase0: f64,
-    max_substeps: usize,
 }
 
-impl Plant {
-    /// The plant at t = 0 with `primer`, and the record of t = 0.
-    fn new(s: &Setup, primer: Primer) -> Result<(Self, StepRecord), SimError> {
+impl Cycles {
+    /// The plant at t = 0 with `primer`, its cycles and the record of t = 0.
+    fn start(s: &Setup, primer: Primer) -> Result<(Plant<FreeBody>, Self, StepRecord), SimError> {
         let gait = primer.apply(&s.case.gait)?;
         let kin = Kinematics {
             wing: s.wing,
@@ -231,201 +250,76 @@ impl Plant {
             kin: &kin,
         }
         .state_of(0.0, &body)?;
-        let xi = vec![0.0; s.ll.state_len()];
-        let mut out = AeroOutputs::default();
-        let mut ws0 = WingState::default();
-        kin.evaluate_with_body(0.0, Detail::Full, &body, &mut ws0)?;
-        let mut in0 = AeroInput::default();
-        fill_input(&ws0, &s.case.aero, &mut in0);
-        s.ll.outputs(&xi, &in0, &mut out);
-        let loads = LoadModel {
-            ll: &s.ll,
-            dt: s.dt,
-        };
-        let rec0 = loads.record(&kin, 0, &ws0, &body, (&in0, &out), &mut None)?;
         let phase0 = kin.gait.phase(0.0);
-        let load = (rec0.force, rec0.moment);
-        Ok((
-            Self {
-                kin,
-                primer,
-                body,
-                x,
-                xi,
-                load,
-                load_prev: load,
-                ws0,
-                in0,
-                out,
-                ws1: WingState::default(),
-                ws_half: WingState::default(),
-                in_half: AeroInput::default(),
-                in1: AeroInput::default(),
-                step: 0,
-                cycle: 0,
-                phase0,
-                max_substeps: s.substeps,
-            },
-            rec0,
-        ))
-    }
-
-    /// The trajectory sample of the current state.
-    fn sample(&self) -> TrajectorySample {
-        let b = &self.body;
-        TrajectorySample {
-            t: self.ws0.t,
-            body: *b,
-            euler: euler_angles(&b.attitude),
-            primer: self.primer,
-            com: self.x.com,
-            momentum: self.x.momentum,
-            angular_momentum: self.x.angular_momentum,
-        }
-    }
-
-    /// One step t0 → t1 (module docs, items 1–4); returns the record at t1.
-    fn step(&mut self, s: &Setup) -> Result<StepRecord, SimError> {
-        let dt = s.dt;
-        self.step += 1;
-        let step = self.step;
-        let t0 = (step - 1) as f64 * dt;
-        let t1 = t0 + dt;
-        let (f0, m0) = self.load;
-        let (f_prev, m_prev) = self.load_prev;
-        let kin = &self.kin;
-        let model = BodyModel {
-            mass: &s.free.mass,
+        let free = FreeBody {
+            mass: s.free.mass,
             gravity: s.free.gravity,
-            kin,
+            x,
+            body,
+            load: (V3::zeros(), V3::zeros()),
+            load_prev: (V3::zeros(), V3::zeros()),
+            path: None,
         };
-        // 1. Predictor with the load extrapolated from the last two steps.
-        let pred = Load {
-            force: f0,
-            moment: m0,
-            force_slope: (f0 - f_prev) / dt,
-            moment_slope: (m0 - m_prev) / dt,
+        let (mut plant, rec0) = Plant::new(kin, &s.ll, free, s.case.solver.time_step)?;
+        // The first predictor extrapolates nothing (no load before t = 0).
+        plant.body.load_prev = plant.body.load;
+        let cycles = Self {
+            primer,
+            cycle: 0,
+            phase0,
         };
-        let (xh, x1p) = model.step(t0, dt, &self.x, &pred)?;
-        let bh = model.derive(t0 + 0.5 * dt, &xh)?.body;
-        let b1p = model.derive(t1, &x1p)?.body;
-        // 2. Aerodynamic state with the predicted body path.
-        kin.evaluate_with_body(t0 + 0.5 * dt, Detail::Elements, &bh, &mut self.ws_half)?;
-        fill_input(&self.ws_half, &s.case.aero, &mut self.in_half);
-        kin.evaluate_with_body(t1, Detail::Elements, &b1p, &mut self.ws1)?;
-        fill_input(&self.ws1, &s.case.aero, &mut self.in1);
-        let u_now = [&self.in0, &self.in_half, &self.in1]
-            .iter()
-            .flat_map(|i| i.airspeed.iter())
-            .fold(0.0_f64, |a, &b| a.max(b));
-        let m = ((s.substeps as f64) * u_now / s.probe_airspeed)
-            .ceil()
-            .max(s.substeps as f64);
-        if m > crate::simulation::MAX_SUBSTEPS as f64 {
-            return Err(NumericalError::Exploded {
-                quantity: "RK4 sub-steps needed for stability (free flight)",
-                step,
-                time: t1,
-                element: 0,
-                value: m,
-                limit: crate::simulation::MAX_SUBSTEPS as f64,
-            }
-            .into());
-        }
-        self.max_substeps = self.max_substeps.max(m as usize);
-        advance_aero(
-            &s.ll,
-            &mut self.xi,
-            dt,
-            m as usize,
-            [&self.in0, &self.in_half, &self.in1],
-        );
-        check_finite(&self.xi, step, t1, s.ll.n)?;
-        // 3. Loads at t1 with the predicted body.
-        s.ll.outputs(&self.xi, &self.in1, &mut self.out);
-        // dw/dt of the added mass is computed once per step, at the predicted state, and reused
-        // for the corrected load (the two body states differ by O(Δt³)).
-        let loads = LoadModel { ll: &s.ll, dt };
-        let mut accel = None;
-        let rec_p = loads.record(
-            kin,
-            step,
-            &self.ws1,
-            &b1p,
-            (&self.in1, &self.out),
-            &mut accel,
-        )?;
-        // 4. Corrector: the load linear between t0 and t1.
-        let corr = Load {
-            force: f0,
-            moment: m0,
-            force_slope: (rec_p.force - f0) / dt,
-            moment_slope: (rec_p.moment - m0) / dt,
-        };
-        let (_, x1) = model.step(t0, dt, &self.x, &corr)?;
-        let b1 = model.derive(t1, &x1)?.body;
-        kin.evaluate_with_body(t1, Detail::Full, &b1, &mut self.ws1)?;
-        fill_input(&self.ws1, &s.case.aero, &mut self.in1);
-        s.ll.outputs(&self.xi, &self.in1, &mut self.out);
-        let rec = loads.record(
-            kin,
-            step,
-            &self.ws1,
-            &b1,
-            (&self.in1, &self.out),
-            &mut accel,
-        )?;
-        self.load_prev = self.load;
-        self.load = (rec.force, rec.moment);
-        self.body = b1;
-        self.x = x1;
-        std::mem::swap(&mut self.ws0, &mut self.ws1);
-        std::mem::swap(&mut self.in0, &mut self.in1);
-        Ok(rec)
+        Ok((plant, cycles, rec0))
     }
 
-    /// True when the gait has completed cycle `self.cycle` at the current time.
-    fn cycle_ended(&self) -> bool {
+    /// The trajectory sample of the plant's current state.
+    fn sample(&self, plant: &Plant<FreeBody>) -> TrajectorySample {
+        let b = &plant.body;
+        TrajectorySample {
+            t: plant.ws0.t,
+            body: b.body,
+            euler: euler_angles(&b.body.attitude),
+            primer: self.primer,
+            com: b.x.com,
+            momentum: b.x.momentum,
+            angular_momentum: b.x.angular_momentum,
+        }
+    }
+
+    /// True when the gait has completed cycle `self.cycle` at the plant's current time.
+    fn ended(&self, plant: &Plant<FreeBody>) -> bool {
         let two_pi = 2.0 * std::f64::consts::PI;
-        let elapsed = self.kin.gait.phase(self.ws0.t) - self.phase0;
+        let elapsed = plant.kin.gait.phase(plant.ws0.t) - self.phase0;
         elapsed >= two_pi * (self.cycle + 1) as f64 - 1e-9 * two_pi
     }
 
     /// Starts the next cycle with primer `next` (phase continuous; momentum continuous, the
     /// body velocities re-derived from X because the wing rates jump with the frequency).
-    fn begin_cycle(&mut self, s: &Setup, next: Primer) -> Result<(), SimError> {
+    fn begin(&mut self, s: &Setup, p: &mut Plant<FreeBody>, next: Primer) -> Result<(), SimError> {
         self.cycle += 1;
         if next == self.primer {
             return Ok(());
         }
-        let t1 = self.ws0.t;
-        let phase_now = self.kin.gait.phase(t1);
+        let t1 = p.ws0.t;
+        let phase_now = p.kin.gait.phase(t1);
         let mut g = next.apply(&s.case.gait)?;
         g.phase_offset = phase_now - 2.0 * std::f64::consts::PI * g.frequency * t1;
         // phase0 stays the phase at t = 0 of the first gait; elapsed = phase(t) − phase0
         // continues from the boundary.
-        self.kin.gait = g;
+        p.kin.gait = g;
         self.primer = next;
-        self.body = BodyModel {
-            mass: &s.free.mass,
-            gravity: s.free.gravity,
-            kin: &self.kin,
-        }
-        .derive(t1, &self.x)?
-        .body;
-        self.kin
-            .evaluate_with_body(t1, Detail::Full, &self.body, &mut self.ws0)?;
-        fill_input(&self.ws0, &s.case.aero, &mut self.in0);
+        p.body.body = p.body.model(&p.kin).derive(t1, &p.body.x)?.body;
+        p.refresh(&s.ll)?;
         Ok(())
     }
 }
 
 /// The governor's view of the run at a cycle start: predicts the flight of the coming cycles
 /// for a candidate primer by stepping a copy of the plant (exactly the run's own steps, the
-/// wake left out because it does not act on the loads, see the module docs).
+/// wake left out because it does not act on the loads, [`crate::simulation`]'s plant).
 pub struct Predictor<'a> {
     setup: &'a Setup<'a>,
-    plant: &'a Plant,
+    plant: &'a Plant<FreeBody>,
+    cycles: Cycles,
 }
 
 impl Predictor<'_> {
@@ -437,22 +331,23 @@ impl Predictor<'_> {
         cycles: usize,
     ) -> Result<Vec<TrajectorySample>, SimError> {
         let s = self.setup;
-        let mut p = if self.plant.step == 0 {
-            Plant::new(s, *primer)?.0
+        let (mut p, mut c) = if self.plant.step == 0 {
+            let (p, c, _) = Cycles::start(s, *primer)?;
+            (p, c)
         } else {
-            let mut p = self.plant.clone();
-            p.begin_cycle(s, *primer)?;
-            p
+            let (mut p, mut c) = (self.plant.clone(), self.cycles);
+            c.begin(s, &mut p, *primer)?;
+            (p, c)
         };
         let mut out = Vec::with_capacity(cycles * s.case.solver.steps.max(1));
         let mut done = 0;
         while done < cycles.max(1) {
-            p.step(s)?;
-            out.push(p.sample());
-            if p.cycle_ended() {
+            p.step(&s.ll)?;
+            out.push(c.sample(&p));
+            if c.ended(&p) {
                 done += 1;
                 if done < cycles {
-                    p.begin_cycle(s, *primer)?;
+                    c.begin(s, &mut p, *primer)?;
                 }
             }
         }
@@ -461,63 +356,35 @@ impl Predictor<'_> {
 }
 
 /// Free flight (DESIGN.md §8): integrates the body state from `free.initial` together with the
-/// aerodynamic state and the wake; `policy` sets the primer at every cycle start (the
-/// reference governor, which may [`Predictor::predict`] candidate primers, or a constant
-/// primer). The case's [`crate::kinematics::BodyParams`] is not used. The wake follows the
-/// body's real path (it is shed from the trailing edge of the flying wing); mirror symmetry of
-/// the wake is never used (the body may roll or yaw).
+/// aerodynamic state and the wake, in the one time loop of [`crate::simulation`]; `policy`
+/// sets the primer at every cycle start (the reference governor, which may
+/// [`Predictor::predict`] candidate primers, or a constant primer). The case's
+/// [`crate::kinematics::BodyParams`] is not used. The wake follows the body's real path (it is
+/// shed from the trailing edge of the flying wing and moved by [`crate::wake_step`] with the
+/// wing on the body's corrected path); mirror symmetry of the wake is never used (the body
+/// may roll or yaw).
 pub fn simulate_free(
     case: &CaseParams,
     free: &FreeFlightParams,
     policy: &mut dyn FnMut(&CycleStart, &Predictor) -> Primer,
     observer: &mut dyn FnMut(Progress),
 ) -> Result<FreeFlightResult, SimError> {
-    let wing = Wing::new(case.wing)?;
-    let elements = BladeElements::new(&wing, case.solver.elements)?;
     ParamError::check_positive("solver.time_step", case.solver.time_step)?;
     ParamError::check_range("flight.gravity", free.gravity, 0.0, 1e3)?;
     free.mass.check()?;
-    let dt = case.solver.time_step;
-    let steps = case.solver.steps;
-    let n = elements.n;
-    let ll = LiftingLine::new(&elements, case.aero);
-    // RK4 sub-steps for the aerodynamic state: the stability estimate of the constrained run
-    // at the initial speed (with its own 25 % margin).
-    // The ULLT's stiffness grows linearly with the airspeed, so each step scales that count by
-    // the ratio of the fastest element airspeed to the probe's.
-    let (substeps, probe_airspeed) = {
-        let mut probe = Kinematics {
-            wing,
-            elements: elements.clone(),
-            gait: free.primer.apply(&case.gait)?,
-            body: case.body,
-        };
-        probe.body.speed = free.initial.velocity.norm().max(case.body.speed);
-        let mut scratch = AeroOutputs::default();
-        let m =
-            crate::simulation::stable_substeps(&probe, &ll, &case.aero, dt, steps, &mut scratch)?;
-        let (mut ws, mut input, mut u_max) = (WingState::default(), AeroInput::default(), 0.0_f64);
-        let period = probe.gait.period();
-        for k in 0..64 {
-            probe.evaluate_detail(period * k as f64 / 64.0, Detail::Elements, &mut ws)?;
-            fill_input(&ws, &case.aero, &mut input);
-            u_max = input.airspeed.iter().fold(u_max, |a, &b| a.max(b));
-        }
-        (m, u_max)
-    };
+    let wing = Wing::new(case.wing)?;
+    let elements =
+        BladeElements::with_spacing(&wing, case.solver.elements, case.aero.spanwise_spacing)?;
     let setup = Setup {
         case,
         free,
-        ll,
-        elements: elements.clone(),
+        ll: LiftingLine::new(&elements, case.aero),
+        elements,
         wing,
-        dt,
-        substeps,
-        probe_airspeed,
     };
     let s = &setup;
     // The policy sets the first cycle's primer too (from the initial state).
-    let (mut plant, mut rec0) = Plant::new(s, free.primer)?;
+    let (mut plant, mut cycles, mut rec0) = Cycles::start(s, free.primer)?;
     let first = policy(
         &CycleStart {
             cycle: 0,
@@ -528,102 +395,50 @@ pub fn simulate_free(
         &Predictor {
             setup: s,
             plant: &plant,
+            cycles,
         },
     );
     if first != free.primer {
-        (plant, rec0) = Plant::new(s, first)?;
+        (plant, cycles, rec0) = Cycles::start(s, first)?;
     }
-    let mut records = vec![rec0];
-    let mut wake = Wake::new(n + 1);
-    let k_shed = case.wake.shed_interval.max(1);
-    if case.wake.mode != WakeMode::Off {
-        wake.shed(0, &plant.ws0.edge_trailing, &plant.out.gamma);
-    }
-    let mut trajectory = vec![plant.sample()];
-    let mut primers = vec![plant.primer];
-    let mut snapshots = Vec::new();
-    let mut segments = Segments::default();
-
-    for step in 1..=steps {
-        let rec = plant.step(s)?;
-        records.push(rec);
-        // Wake: induced motion of a free wake (from the lattice at t0, the plant's `ws1`
-        // after the step), then shedding at t1.
-        if case.wake.mode != WakeMode::Off && step.is_multiple_of(k_shed) {
-            if case.wake.mode == WakeMode::Free && wake.rows() > 0 {
-                let first_free = match case.wake.age_limit {
-                    Some(AgeLimit::Freeze { max_age_steps }) => {
-                        wake.first_row_shed_at_or_after(step.saturating_sub(max_age_steps))
-                    }
-                    _ => 0,
-                };
-                let bound = BoundLattice {
-                    quarter_chord: &plant.ws1.edge_quarter_chord,
-                    gamma: &records[step - k_shed].gamma,
-                };
-                match (&case.wake.core_growth, case.wake.core.radius()) {
-                    (Some(g), Some(r0)) => wake.segments_with_core_growth(
-                        Some(&bound),
-                        g,
-                        r0,
-                        step - k_shed,
-                        dt,
-                        &mut segments,
-                    ),
-                    _ => wake.segments(Some(&bound), &mut segments),
-                }
-                let u = wake.induced_velocity(&segments, &case.wake, first_free, false);
-                wake.advance(&u, k_shed as f64 * dt, first_free);
+    let mut trajectory = vec![cycles.sample(&plant)];
+    let mut primers = vec![cycles.primer];
+    let steps = case.solver.steps;
+    let speed = free.initial.velocity.norm().max(case.body.speed);
+    let run = run(
+        case,
+        &s.ll,
+        &mut plant,
+        rec0,
+        false,
+        speed,
+        &mut |plant| {
+            trajectory.push(cycles.sample(plant));
+            // Cycle boundary: the primer policy sets the next cycle's primer (phase
+            // continuous).
+            if cycles.ended(plant) && plant.step < steps {
+                let next = policy(
+                    &CycleStart {
+                        cycle: cycles.cycle + 1,
+                        t: plant.ws0.t,
+                        body: plant.body.body,
+                        primer: cycles.primer,
+                    },
+                    &Predictor {
+                        setup: s,
+                        plant,
+                        cycles,
+                    },
+                );
+                cycles.begin(s, plant, next)?;
+                primers.push(cycles.primer);
             }
-            wake.shed(step, &plant.ws0.edge_trailing, &plant.out.gamma);
-            wake.drop_aged(case.wake.age_limit, step);
-        }
-        if case.snapshot_steps.binary_search(&step).is_ok() {
-            snapshots.push(crate::simulation::Snapshot {
-                step,
-                t: plant.ws0.t,
-                wing: plant.ws0.clone(),
-                gamma: plant.out.gamma.clone(),
-                wake: wake.clone(),
-                wake_velocity: Vec::new(),
-            });
-        }
-        trajectory.push(plant.sample());
-
-        // Cycle boundary: the primer policy sets the next cycle's primer (phase continuous).
-        if plant.cycle_ended() && step < steps {
-            let next = policy(
-                &CycleStart {
-                    cycle: plant.cycle + 1,
-                    t: plant.ws0.t,
-                    body: plant.body,
-                    primer: plant.primer,
-                },
-                &Predictor {
-                    setup: s,
-                    plant: &plant,
-                },
-            );
-            plant.begin_cycle(s, next)?;
-            primers.push(plant.primer);
-        }
-        observer(Progress {
-            step,
-            steps,
-            wake_points: wake.points.len(),
-        });
-    }
-    Ok(FreeFlightResult {
-        result: SimulationResult {
-            elements,
-            wing,
-            time_step: dt,
-            substeps: plant.max_substeps,
-            records,
-            snapshots,
-            final_wing: plant.ws0,
-            final_wake: wake,
+            Ok(())
         },
+        observer,
+    )?;
+    Ok(FreeFlightResult {
+        result: run.into_result(plant),
         trajectory,
         primers,
     })
