@@ -3,7 +3,7 @@
 //! of the governor example keeps the pitch band and the sink-rate band at every step of its 10
 //! cycles with every decision admissible, from the trim and from ±3° and +5° pitch (the starts
 //! of issue 21's table the seed's averaged governor lost), and the same start with the trim
-//! primer held fixed (no governor) leaves them; from +13° no primer keeps the pitch band, and
+//! primer held fixed (no governor) leaves them; from +13° no primer keeps the bands, and
 //! the run says so (stderr and `summary.json`) at cycle 0, before the band is left.
 
 use std::path::{Path, PathBuf};
@@ -141,10 +141,13 @@ fn run_case(tag: &str, toml: &str) -> Run {
     }
 }
 
+/// The example's pitch band [deg]: its trim 13.97° ± 15° (15.23° before issue 20).
+const BAND: (f64, f64) = (-1.03, 28.97);
+
 /// The example with the initial pitch `pitch_deg` (trim 13.97°; 15.23° before issue 20).
 fn start_at(pitch_deg: f64) -> String {
     example("free-flight.toml").replace(
-        "body_pitch_deg = 20.2 ",
+        "body_pitch_deg = 18.97 ",
         &format!("body_pitch_deg = {pitch_deg} "),
     )
 }
@@ -157,7 +160,7 @@ fn governor_keeps_its_bands_near_trim_with_every_decision_admissible() {
         let r = run_case(&format!("near-{p}"), &start_at(p));
         println!("start {p}°: pitch {:?} deg, sink {:?} m/s", r.pitch, r.sink);
         assert!(
-            r.pitch[0] >= 0.2 && r.pitch[1] <= 30.2,
+            r.pitch[0] >= BAND.0 && r.pitch[1] <= BAND.1,
             "{p}: {:?}",
             r.pitch
         );
@@ -177,15 +180,20 @@ fn governor_keeps_its_bands_near_trim_with_every_decision_admissible() {
 
 #[test]
 fn governor_reports_the_start_it_cannot_hold_before_the_band_is_left() {
-    // 28.23° (+14.3° from the trim): the pitch and the sink rate overshoot their bands in the
+    // 26.97° (+13° from the trim): the pitch or the sink rate overshoots its band in the
     // first cycle whatever the primer; the governor says so at cycle 0 with the predicted value
-    // of the worst one (the sink rate since issue 20's thrust fix moved the trim).
-    let r = run_case("far", &start_at(28.23));
+    // of the worst one.
+    let r = run_case("far", &start_at(26.97));
     println!(
-        "start 28.23°: pitch {:?} deg, sink {:?} m/s",
+        "start 26.97°: pitch {:?} deg, sink {:?} m/s",
         r.pitch, r.sink
     );
-    assert!(r.pitch[1] > 30.2, "{:?}", r.pitch);
+    assert!(
+        r.pitch[1] > BAND.1 || r.sink[0] < -1.5 || r.sink[1] > 1.5,
+        "{:?} {:?}",
+        r.pitch,
+        r.sink
+    );
     assert_eq!(r.free_flight["inside_bands"], false);
     assert_eq!(r.free_flight["governor_first_infeasible_cycle"], 0);
     let d = &r.free_flight["governor_decisions"][0];
@@ -194,7 +202,7 @@ fn governor_reports_the_start_it_cannot_hold_before_the_band_is_left() {
     let (value, excess) = (w["value"].as_f64().unwrap(), w["excess"].as_f64().unwrap());
     assert!(excess > 0.0, "{w}");
     match w["constraint"].as_str().unwrap() {
-        "pitch" => assert!(!(0.2..=30.2).contains(&value), "{w}"),
+        "pitch" => assert!(!(BAND.0..=BAND.1).contains(&value), "{w}"),
         "sink_rate" => {
             assert!(!(-1.5..=1.5).contains(&value), "{w}");
             assert!(r.sink[0] < -1.5 || r.sink[1] > 1.5, "{:?}", r.sink);
@@ -236,7 +244,7 @@ fn governor_keeps_the_constraints_and_the_fixed_primer_does_not() {
     let (pitch, sink, dir) = run_ranges("gov", &toml);
     println!("governed: pitch {pitch:?} deg, sink {sink:?} m/s");
     assert!(
-        pitch[0] >= 0.2 && pitch[1] <= 30.2,
+        pitch[0] >= BAND.0 && pitch[1] <= BAND.1,
         "pitch band left: {pitch:?}"
     );
     assert!(
@@ -258,7 +266,7 @@ fn governor_keeps_the_constraints_and_the_fixed_primer_does_not() {
     );
     let (pitch, sink, _) = run_ranges("nogov", &fixed);
     println!("fixed primer: pitch {pitch:?} deg, sink {sink:?} m/s");
-    assert!(pitch[0] < 0.2 || pitch[1] > 30.2 || sink[0] < -1.5 || sink[1] > 1.5);
+    assert!(pitch[0] < BAND.0 || pitch[1] > BAND.1 || sink[0] < -1.5 || sink[1] > 1.5);
 }
 
 #[test]

@@ -969,6 +969,147 @@ fn snapshot(
 mod tests {
     use super::*;
 
+    /// A body held on the prescribed trajectory but reported as a moving body's path: what a
+    /// free-flight run's loop does with its wake (the half-step path handed to
+    /// [`crate::wake_step`]), with the loads of the prescribed body.
+    #[derive(Clone)]
+    struct Held {
+        start: BodyState,
+        path: Option<[BodyState; 2]>,
+    }
+
+    fn prescribed_at(kin: &Kinematics, t: f64) -> BodyState {
+        let omega = 2.0 * std::f64::consts::PI * kin.gait.frequency;
+        kin.body.state(t, kin.gait.phase(t), omega)
+    }
+
+    impl BodyMotion for Held {
+        fn predict(
+            &mut self,
+            kin: &Kinematics,
+            t0: f64,
+            dt: f64,
+        ) -> Result<Option<[BodyState; 2]>, SimError> {
+            // At the times the wake's stage times are evaluated at (wake_step::wing_at).
+            let m = (t0 / dt).round();
+            self.path = Some([
+                prescribed_at(kin, (m + 0.5) * dt),
+                prescribed_at(kin, (m + 1.0) * dt),
+            ]);
+            Ok(None)
+        }
+        fn correct(
+            &mut self,
+            _: &Kinematics,
+            _: f64,
+            _: f64,
+            _: (V3, V3),
+        ) -> Result<Option<BodyState>, SimError> {
+            Ok(None)
+        }
+        fn accept(&mut self, _: (V3, V3)) {}
+        fn wing_near(
+            &self,
+            kin: &Kinematics,
+            t: f64,
+            tau: f64,
+            detail: Detail,
+            ws: &mut WingState,
+        ) -> Result<(), NumericalError> {
+            Prescribed.wing_near(kin, t, tau, detail, ws)
+        }
+        fn reference(&self, kin: &Kinematics) -> (V3, V3) {
+            Prescribed.reference(kin)
+        }
+        fn state(&self) -> Option<BodyState> {
+            Some(self.start)
+        }
+        fn step_path(&self) -> Option<[BodyState; 2]> {
+            self.path
+        }
+    }
+
+    /// Free flight's wake is moved by the constrained run's wake step: a run whose body is
+    /// held on the prescribed trajectory and handed to the wake as a moving body's path
+    /// (RK4 stages at the half steps, core growth, the old rows extrapolated) has the
+    /// constrained run's records bit for bit and its wake to rounding (the path's times
+    /// m·Δt and the loop's (m − 1)·Δt + Δt may differ in the last bit).
+    #[test]
+    fn a_held_body_moves_its_wake_like_the_constrained_run() {
+        let mut case = CaseParams {
+            wing: WingParams::default(),
+            gait: GaitParams::symmetric(
+                2.0,
+                0.0,
+                crate::kinematics::Morphing::ThreeAxes(crate::kinematics::presets::three_axes()),
+            ),
+            body: BodyParams {
+                speed: 1.0,
+                pitch: 0.1,
+                heave_amplitude: 0.01,
+            },
+            aero: AeroParams::default(),
+            solver: SolverParams {
+                elements: 8,
+                time_step: 1.0 / 80.0,
+                steps: 60,
+            },
+            wake: WakeParams {
+                symmetry: Symmetry::Off,
+                ..Default::default()
+            },
+            snapshot_steps: vec![],
+        };
+        case.wake.mode = WakeMode::Free;
+        let kin = case.kinematics().unwrap();
+        let ll = LiftingLine::new(&kin.elements, case.aero);
+        let dt = case.solver.time_step;
+        let constrained = {
+            let (mut p, rec0) = Plant::new(kin.clone(), &ll, Prescribed, dt).unwrap();
+            run(
+                &case,
+                &ll,
+                &mut p,
+                rec0,
+                false,
+                1.0,
+                &mut |_| Ok(()),
+                &mut |_| {},
+            )
+            .unwrap()
+        };
+        let held = Held {
+            start: prescribed_at(&kin, 0.0),
+            path: None,
+        };
+        let free = {
+            let (mut p, rec0) = Plant::new(kin, &ll, held, dt).unwrap();
+            run(
+                &case,
+                &ll,
+                &mut p,
+                rec0,
+                false,
+                1.0,
+                &mut |_| Ok(()),
+                &mut |_| {},
+            )
+            .unwrap()
+        };
+        assert_eq!(constrained.records, free.records);
+        let (a, b) = (&constrained.wake, &free.wake);
+        assert_eq!(a.points.len(), b.points.len());
+        assert!(a.rows() > 50, "{} rows", a.rows());
+        let d = a
+            .points
+            .iter()
+            .zip(&b.points)
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0_f64, f64::max);
+        // The wake moved ~0.75 m: 1e-12 m is rounding.
+        assert!(d <= 1e-12, "largest point difference {d:e} m");
+    }
+
     /// An exploding wake is reported with the step and the span station (element) of the point.
     #[test]
     fn exploding_wake_velocity_is_reported_with_step_and_element() {

@@ -228,3 +228,70 @@ fn partitioned_scheme_converges_in_the_time_step() {
     let e = ((default.0 - fine.0).abs(), (default.1 - fine.1).abs());
     assert!(e.0 < 1e-4 && e.1 < 1e-4, "{e:?}");
 }
+
+/// Free flight's wake is moved by the constrained run's wake step (`wake_step`, RK4 with the
+/// wing at the stage times): a body too heavy to move (10³ kg and kg·m², the largest accepted; massless wings; no
+/// gravity)
+/// flying at 1 m/s is the constrained paper case, and its free wake, moved on the free body's
+/// corrected path, matches the constrained run's. What differs: the free step's ξ takes its
+/// inner Rosenbrock stage inputs from the quadratic through t0, t0 + Δt/2, t1 (error ≈
+/// h³ω³w/6 · 0.05 ≈ 2e-6 m/s at T/100), and the body drifts by F t²/(2M) ≈ 6e-6 m over the cycle (F ≈ 0.05 N). Measured: wake
+/// points within 1.1e-6 m (of a wake that moved up to 0.13 m vertically), Γ within 5.4e-7 m²/s. (The
+/// bit-for-bit check of the path itself is `simulation`'s unit test
+/// `a_held_body_moves_its_wake_like_the_constrained_run`.)
+#[test]
+fn a_body_too_heavy_to_move_sheds_and_moves_the_constrained_wake() {
+    let mut case = common::paper_case(
+        Morphing::ThreeAxes(presets::three_axes()),
+        Planform::Rectangular,
+        8,
+        100,
+        1,
+    );
+    case.wake.mode = wakegait_core::wake::WakeMode::Free;
+    case.wake.symmetry = wakegait_core::wake::Symmetry::Off;
+    let constrained = wakegait_core::simulation::simulate(&case, &mut |_| {}).unwrap();
+    let mut mass = MassProperties::aerobat(0.05, 0.12);
+    mass.body_mass = 1e3;
+    mass.body_inertia = V3::new(1e3, 1e3, 1e3);
+    for s in [&mut mass.proximal, &mut mass.distal] {
+        s.mass = 0.0;
+        s.inertia = V3::zeros();
+    }
+    let mut p = free(
+        &case,
+        BodyState {
+            velocity: V3::new(1.0, 0.0, 0.0),
+            ..Default::default()
+        },
+    );
+    p.mass = mass;
+    p.gravity = 0.0;
+    let r = simulate_free(&case, &p, &mut |c, _| c.primer, &mut |_| {}).unwrap();
+    let (a, b) = (&constrained.final_wake, &r.result.final_wake);
+    assert_eq!(a.points.len(), b.points.len());
+    assert!(a.rows() > 90, "{} rows", a.rows());
+    let wake = a
+        .points
+        .iter()
+        .zip(&b.points)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0_f64, f64::max);
+    let moved = a
+        .points
+        .iter()
+        .zip(&b.points)
+        .map(|(p, _)| p.z.abs())
+        .fold(0.0_f64, f64::max);
+    let gamma = constrained
+        .records
+        .iter()
+        .zip(&r.result.records)
+        .flat_map(|(x, y)| x.gamma.iter().zip(&y.gamma).map(|(g, h)| (g - h).abs()))
+        .fold(0.0_f64, f64::max);
+    println!(
+        "largest differences: wake point {wake:.3e} m (|z| up to {moved:.3} m), Γ {gamma:.3e} m²/s"
+    );
+    assert!(gamma < 2e-6, "{gamma:e}");
+    assert!(wake < 1e-5, "{wake:e}");
+}
