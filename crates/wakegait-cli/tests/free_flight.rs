@@ -205,7 +205,14 @@ fn governor_reports_the_start_it_cannot_hold_before_the_band_is_left() {
         "pitch" => assert!(!(BAND.0..=BAND.1).contains(&value), "{w}"),
         "sink_rate" => {
             assert!(!(-1.5..=1.5).contains(&value), "{w}");
-            assert!(r.sink[0] < -1.5 || r.sink[1] > 1.5, "{:?}", r.sink);
+            // Exact for cycle 0 (before the next decision); later it is a look-ahead with the
+            // primer held, which the next decisions may avoid.
+            let next = r.free_flight["governor_decisions"][1]["t_s"]
+                .as_f64()
+                .unwrap();
+            if w["t_s"].as_f64().unwrap() <= next {
+                assert!(r.sink[0] < -1.5 || r.sink[1] > 1.5, "{:?}", r.sink);
+            }
         }
         other => panic!("unexpected constraint {other}: {w}"),
     }

@@ -14,7 +14,7 @@
 //! | [`mass`] | mass properties of the five bodies, composite COM/inertia/relative momentum, direct momentum sum |
 //! | [`primer`] | the primer ω: slowly varying gait parameters, one per cycle |
 //! | [`body`] | the momentum state X = (p_c, P, R, H), its derivative and RK4 step, Euler angles, the aerodynamic loads at an instant |
-//! | [`free_flight`] | the partitioned body–aerodynamics–wake loop ([`simulate_free`]) |
+//! | [`free_flight`] | the free body of the one time loop and its cycles ([`simulate_free`]) |
 //!
 //! Gravity g = (0, 0, −g0) with g0 = 9.80665 m/s² (inertial z up, DESIGN.md §2).
 //!

@@ -1,4 +1,5 @@
-//! Time marching of the wing (ULLT + Wagner) and its wake over gait cycles (DESIGN.md §5, §6).
+//! Time marching of the wing (ULLT + Wagner), its body and its wake over gait cycles (DESIGN.md
+//! §5, §6, §8): the one time loop of constrained and free flight (`run`).
 //!
 //! Each step m (t_{m−1} → t_m = m Δt), with the wake time step k = `wake.shed_interval`
 //! (1 = every step; see [`crate::wake`]):
@@ -6,16 +7,19 @@
 //!    at every moving wake point from the lattice at t_{m−1} (mirrored for a symmetric gait;
 //!    per-segment cores with core growth); with Runge–Kutta (default) only a stage-1 velocity
 //!    reused from a snapshot taken at t_{m−1}, if any;
-//! 2. aerodynamic state ξ = (Γ, λ) advanced by one step of the Rosenbrock-W scheme of
-//!    [`crate::integrator`] (order 3, not limited by the stiffness of the tip elements), with
-//!    the kinematic inputs exact at its four stage times;
-//! 3. loads at t_m (added mass and the pitching couple use dw_mid/dt and ġ from centred
-//!    differences of the analytic normal velocities, δ = 10⁻⁴ Δt: accurate to ~10⁻⁸
-//!    relative, far below the model error; profile drag with C_d0 > 0);
+//! 2. the plant's step (`Plant::step`): the body's path over the step (prescribed, or
+//!    predicted by a free body, `BodyMotion`); the aerodynamic state ξ = (Γ, λ) advanced by
+//!    one step of the Rosenbrock-W scheme of [`crate::integrator`] (order 3, not limited by
+//!    the stiffness of the tip elements), with the kinematic inputs at its four stage times;
+//! 3. loads at t_m, one assembly for both modes (`record`: added mass and the pitching
+//!    couple use dw_mid/dt and ġ from centred differences of the normal velocities,
+//!    δ = 10⁻⁴ Δt: accurate to ~10⁻⁸ relative, far below the model error; profile drag with
+//!    C_d0 > 0); a free body is then corrected with them and the loads re-assembled on it;
 //! 4. when m is a multiple of k: wake points moved to t_m over Δt_w = k Δt (a free wake: RK4
-//!    or RK3 with the wing's quarter chord and Γ at the stage times, [`crate::wake_step`]; or
-//!    AB2 with the velocity of step 1), then a new row is shed from the trailing edge at t_m
-//!    with Γ(t_m); rows older than τ_c are then rolled up ([`crate::wake::rollup`]).
+//!    or RK3 with the wing's quarter chord and Γ at the stage times, [`crate::wake_step`], the
+//!    wing on the prescribed kinematics or the free body's path; or AB2 with the velocity of
+//!    step 1), then a new row is shed from the trailing edge at t_m with Γ(t_m); rows older
+//!    than τ_c are then rolled up ([`crate::wake::rollup`]).
 //!
 //! Initial condition: ξ = 0 at t = 0 (impulsive start), which is what the Wagner
 //! verification needs; for gaits, transient cycles are discarded by the caller's averages.
@@ -234,9 +238,9 @@ pub fn simulate(
     Ok(run.into_result(plant))
 }
 
-/// How the body moves over a step: prescribed ([`Prescribed`], the constrained mode) or
+/// How the body moves over a step: prescribed (`Prescribed`, the constrained mode) or
 /// integrated with the loads (free flight, [`crate::dynamics`]). The one time loop
-/// ([`Plant::step`], [`run`]) asks it for the body's path over the step; a prescribed body has
+/// (`Plant::step`, `run`) asks it for the body's path over the step; a prescribed body has
 /// none to predict or correct (the wing's inputs are exact at any time).
 pub(crate) trait BodyMotion: Clone {
     /// The body's predicted states at t0 + Δt/2 and t1 = t0 + Δt, or `None` if prescribed.
@@ -327,7 +331,7 @@ impl BodyMotion for Prescribed {
 /// state and inputs. The wake is not part of it: in this model it is moved and shed but never
 /// feeds back on the loads (the lifting line's Wagner states carry the wake's effect on the
 /// wing, §5), so a copy of a plant stepped forward predicts the run's loads and body exactly
-/// (the reference governor's rollouts, [`crate::dynamics::Predictor`]).
+/// (the reference governor's rollouts, `crate::dynamics::Predictor`).
 #[derive(Clone)]
 pub(crate) struct Plant<B> {
     /// The kinematics in effect (free flight: the gait of the current cycle's primer).
@@ -405,7 +409,7 @@ impl<B: BodyMotion> Plant<B> {
     }
 
     /// One step t0 → t1 = t0 + Δt; returns the record at t1 (the one assembly of the step's
-    /// loads, [`record`]). With a moving body (free flight, DESIGN.md §8):
+    /// loads, `record`). With a moving body (free flight, DESIGN.md §8):
     /// 1. predictor: the body's path over the step from the loads of the last two steps;
     /// 2. ξ advanced by one Rosenbrock-W step ([`crate::integrator`]) with the kinematic
     ///    inputs of the predicted body (exact at t0 + Δt/2 and t1, the quadratic through
@@ -507,7 +511,7 @@ fn quadratic_input(nodes: [&AeroInput; 3], tau: f64, out: &mut AeroInput) {
     }
 }
 
-/// What [`run`] returns besides the plant: records, snapshots and the wake.
+/// What `run` returns besides the plant: records, snapshots and the wake.
 pub(crate) struct Run {
     pub records: Vec<StepRecord>,
     pub snapshots: Vec<Snapshot>,
@@ -860,7 +864,7 @@ fn normal_velocities(s: &WingState, i: usize) -> (f64, f64) {
 /// forces of §5 (circulatory and profile drag at the quarter chord, added mass at mid-chord)
 /// and the non-circulatory couple, summed into the force, the moment about the body origin
 /// and the power relative to `reference` = (velocity, angular velocity) of the reference
-/// motion, inertial ([`StepRecord::aero_power`]); `rates` from [`load_rates`].
+/// motion, inertial ([`StepRecord::aero_power`]); `rates` from `load_rates`.
 fn record(
     step: usize,
     ws: &WingState,

@@ -27,7 +27,7 @@
 //! The loads on the body are those of the one step assembly of [`crate::simulation`] (the
 //! element forces of §5 with profile drag and the non-circulatory couple), with the power
 //! relative to the body's rigid motion; the added-mass dw/dt is a central difference over
-//! ±10⁻⁴ Δt with the body extrapolated at its own rates ([`extrapolate`]; see
+//! ±10⁻⁴ Δt with the body extrapolated at its own rates (`extrapolate`; see
 //! [`crate::dynamics::free_flight`] for what that leaves out).
 
 use nalgebra::{Matrix3, UnitQuaternion};

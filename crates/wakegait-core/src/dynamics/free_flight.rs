@@ -1,19 +1,27 @@
-//! Free flight: the partitioned body–aerodynamics–wake loop (DESIGN.md §8).
+//! Free flight: the free body of the one time loop (DESIGN.md §8).
+//!
+//! Free flight runs in the loop of [`crate::simulation`] (the same aerodynamic step, load
+//! assembly, wake step and shedding as a constrained run); what it adds is the body
+//! (`FreeBody`, a `BodyMotion`) and the gait's cycles with their primer policy.
 //!
 //! **Partitioned time stepping** (body and aerodynamic state advanced alternately; the body's
-//! time scale is a cycle, the aerodynamic one c/U), per step t0 → t1 = t0 + Δt:
+//! time scale is a cycle, the aerodynamic one c/U), per step t0 → t1 = t0 + Δt
+//! (`Plant::step`):
 //! 1. predictor: X integrated by RK4 (two half steps) with the load extrapolated linearly from
 //!    the last two steps, F(t) = F0 + (t − t0)(F0 − F_{−1})/Δt;
-//! 2. aerodynamic state ξ advanced in one call ([`advance_aero`]) with the kinematic inputs of
-//!    the predicted body at t0, t0 + Δt/2 and t1;
-//! 3. loads at t1 (the body's acceleration in the added-mass term dw/dt is that of the
-//!    predicted state);
+//! 2. aerodynamic state ξ advanced by one Rosenbrock-W step ([`crate::integrator`], as in a
+//!    constrained run) with the kinematic inputs of the predicted body at t0 + Δt/2 and t1
+//!    (and the quadratic through t0, t0 + Δt/2, t1 at the scheme's inner stage times);
+//! 3. loads at t1 on the predicted body (the one assembly: circulatory, added mass, profile
+//!    drag and the non-circulatory pitching couple, §5);
 //! 4. corrector: X integrated again from t0 with the load linear between F0 and F1
-//!    (trapezoidal in the load), and the wing state at t1 re-evaluated with the corrected body.
+//!    (trapezoidal in the load), and the wing state and loads at t1 re-evaluated with the
+//!    corrected body.
 //!
-//! The load is linear in time to O(Δt²), so the scheme is second order in Δt (the body RK4 and
-//! the aerodynamic RK4 are fourth order on their own); `tests/validation_dynamics.rs` measures
-//! the order.
+//! The load is linear in time to O(Δt²), so the scheme is second order in Δt (the body RK4 is
+//! fourth order on its own, the Rosenbrock-W step third); `tests/validation_dynamics.rs`
+//! measures the order. The wake is moved by [`crate::wake_step`] with the wing on the body's
+//! corrected path at the half steps (the stage times of its Runge–Kutta schemes).
 //!
 //! **Added mass and the body's acceleration (a limitation).** The added-mass force (§5) uses
 //! dw/dt of the wing's motion with the body's velocity and rate held over the difference
@@ -93,7 +101,7 @@ pub struct FreeFlightResult {
     pub primers: Vec<Primer>,
 }
 
-/// The free body of the one time loop ([`crate::simulation::Plant`]): the momentum state X,
+/// The free body of the one time loop (`crate::simulation::Plant`): the momentum state X,
 /// integrated by [`BodyModel::step`] (RK4, two half steps) under the load linear over the
 /// step: extrapolated from the last two steps' loads to predict, between t0's and the
 /// predicted t1's to correct (module docs).
