@@ -231,7 +231,6 @@ pub fn simulate(
         &mut plant,
         rec0,
         case.uses_mirror_symmetry(),
-        case.body.speed,
         &mut |_| Ok(()),
         observer,
     )?;
@@ -545,11 +544,12 @@ pub(crate) fn run<B: BodyMotion>(
     plant: &mut Plant<B>,
     rec0: StepRecord,
     mirror: bool,
-    speed: f64,
     between: &mut dyn FnMut(&mut Plant<B>) -> Result<(), SimError>,
     observer: &mut dyn FnMut(Progress),
 ) -> Result<Run, SimError> {
     let n = ll.n;
+    // Bound of the wake-velocity check, with the element airspeeds (check_wake_velocity).
+    let speed = plant.kin.body.speed;
     let dt = plant.dt;
     let steps = case.solver.steps;
     let mut scratch = AeroOutputs::default();
@@ -1076,7 +1076,6 @@ mod tests {
                 &mut p,
                 rec0,
                 false,
-                1.0,
                 &mut |_| Ok(()),
                 &mut |_| {},
             )
@@ -1094,7 +1093,6 @@ mod tests {
                 &mut p,
                 rec0,
                 false,
-                1.0,
                 &mut |_| Ok(()),
                 &mut |_| {},
             )

@@ -412,14 +412,12 @@ pub fn simulate_free(
     let mut trajectory = vec![cycles.sample(&plant)];
     let mut primers = vec![cycles.primer];
     let steps = case.solver.steps;
-    let speed = free.initial.velocity.norm().max(case.body.speed);
     let run = run(
         case,
         &s.ll,
         &mut plant,
         rec0,
         false,
-        speed,
         &mut |plant| {
             trajectory.push(cycles.sample(plant));
             // Cycle boundary: the primer policy sets the next cycle's primer (phase
