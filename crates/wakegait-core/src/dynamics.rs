@@ -14,7 +14,7 @@
 //! | [`mass`] | mass properties of the five bodies, composite COM/inertia/relative momentum, direct momentum sum |
 //! | [`primer`] | the primer ω: slowly varying gait parameters, one per cycle |
 //! | [`body`] | the momentum state X = (p_c, P, R, H), its derivative and RK4 step, Euler angles, the aerodynamic loads at an instant |
-//! | [`free_flight`] | the partitioned body–aerodynamics–wake loop ([`simulate_free`]) |
+//! | [`free_flight`] | the free body of the one time loop and its cycles ([`simulate_free`]) |
 //!
 //! Gravity g = (0, 0, −g0) with g0 = 9.80665 m/s² (inertial z up, DESIGN.md §2).
 //!
@@ -27,8 +27,7 @@ pub mod primer;
 
 pub use body::{attitude_from_euler, cycle_mean_composite, euler_angles};
 pub use free_flight::{
-    CycleStart, FreeFlightParams, FreeFlightResult, Predictor, TrajectorySample, advance_aero,
-    simulate_free,
+    CycleStart, FreeFlightParams, FreeFlightResult, Predictor, TrajectorySample, simulate_free,
 };
 pub use mass::{Composite, MassProperties, SegmentMass, composite, system_momentum};
 pub use primer::{PRIMER_LEN, PRIMER_NAMES, Primer};

@@ -191,9 +191,16 @@ fn one_cycle_with_air(steps_per_cycle: usize) -> (f64, f64) {
     (s.euler[1], s.body.position.z)
 }
 
+/// The one time loop's free-flight step (ξ by Rosenbrock-W, the body by the predictor–
+/// corrector, `wakegait_core::simulation`) converges in Δt. At T/50–T/200 the Rosenbrock-W
+/// error of the unresolved stiff tip modes (16 elements) is not yet asymptotic: the height's
+/// error changes sign between T/50 and T/100 (measured: differences 3.6e-5, 1.7e-6, 1.6e-6 m
+/// for T/50→100→200→400), so the order is checked from T/200 on, where it is the scheme's
+/// 2 (ratios ≈ 3–3.6 per halving); the default step (T/100) is checked against the finest
+/// for its absolute error.
 #[test]
 fn partitioned_scheme_converges_in_the_time_step() {
-    let runs: Vec<(f64, f64)> = [50, 100, 200, 400]
+    let runs: Vec<(f64, f64)> = [100, 200, 400, 800, 1600]
         .iter()
         .map(|&m| one_cycle_with_air(m))
         .collect();
@@ -201,9 +208,9 @@ fn partitioned_scheme_converges_in_the_time_step() {
         .windows(2)
         .map(|w| ((w[1].0 - w[0].0).abs(), (w[1].1 - w[0].1).abs()))
         .collect();
-    println!("pitch, z after one cycle: {runs:?}");
+    println!("pitch, z after one cycle at T/100 .. T/1600: {runs:?}");
     println!("successive differences: {d:?}");
-    for k in 0..2 {
+    for k in 1..3 {
         println!(
             "ratio {k}: pitch {:.2}, z {:.2}",
             d[k].0 / d[k + 1].0,
@@ -214,7 +221,77 @@ fn partitioned_scheme_converges_in_the_time_step() {
             "differences must shrink at least 2x per halving: {d:?}"
         );
     }
-    // At T/200 → T/400 the change is below 1e-4 rad and 1e-4 m (of a pitch-down of tens of
-    // degrees and a ~1.1 m fall in the cycle: the paper case's robot cannot carry itself).
-    assert!(d[2].0 < 1e-4 && d[2].1 < 1e-4, "{d:?}");
+    // The default step's error (T/100 against T/1600) is below 1e-4 rad and 1e-4 m, of a
+    // pitch-down of tens of degrees and a ~1.1 m fall in the cycle (the paper case's robot
+    // cannot carry itself).
+    let (fine, default) = (runs[4], runs[0]);
+    let e = ((default.0 - fine.0).abs(), (default.1 - fine.1).abs());
+    assert!(e.0 < 1e-4 && e.1 < 1e-4, "{e:?}");
+}
+
+/// Free flight's wake is moved by the constrained run's wake step (`wake_step`, RK4 with the
+/// wing at the stage times): a body too heavy to move (10³ kg and kg·m², the largest accepted; massless wings; no
+/// gravity)
+/// flying at 1 m/s is the constrained paper case, and its free wake, moved on the free body's
+/// corrected path, matches the constrained run's. What differs: the free step's ξ takes its
+/// inner Rosenbrock stage inputs from the quadratic through t0, t0 + Δt/2, t1 (error ≈
+/// h³ω³w/6 · 0.05 ≈ 2e-6 m/s at T/100), and the body drifts by F t²/(2M) ≈ 6e-6 m over the cycle (F ≈ 0.05 N). Measured: wake
+/// points within 1.1e-6 m (of a wake that moved up to 0.13 m vertically), Γ within 5.4e-7 m²/s. (The
+/// bit-for-bit check of the path itself is `simulation`'s unit test
+/// `a_held_body_moves_its_wake_like_the_constrained_run`.)
+#[test]
+fn a_body_too_heavy_to_move_sheds_and_moves_the_constrained_wake() {
+    let mut case = common::paper_case(
+        Morphing::ThreeAxes(presets::three_axes()),
+        Planform::Rectangular,
+        8,
+        100,
+        1,
+    );
+    case.wake.mode = wakegait_core::wake::WakeMode::Free;
+    case.wake.symmetry = wakegait_core::wake::Symmetry::Off;
+    let constrained = wakegait_core::simulation::simulate(&case, &mut |_| {}).unwrap();
+    let mut mass = MassProperties::aerobat(0.05, 0.12);
+    mass.body_mass = 1e3;
+    mass.body_inertia = V3::new(1e3, 1e3, 1e3);
+    for s in [&mut mass.proximal, &mut mass.distal] {
+        s.mass = 0.0;
+        s.inertia = V3::zeros();
+    }
+    let mut p = free(
+        &case,
+        BodyState {
+            velocity: V3::new(1.0, 0.0, 0.0),
+            ..Default::default()
+        },
+    );
+    p.mass = mass;
+    p.gravity = 0.0;
+    let r = simulate_free(&case, &p, &mut |c, _| c.primer, &mut |_| {}).unwrap();
+    let (a, b) = (&constrained.final_wake, &r.result.final_wake);
+    assert_eq!(a.points.len(), b.points.len());
+    assert!(a.rows() > 90, "{} rows", a.rows());
+    let wake = a
+        .points
+        .iter()
+        .zip(&b.points)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0_f64, f64::max);
+    let moved = a
+        .points
+        .iter()
+        .zip(&b.points)
+        .map(|(p, _)| p.z.abs())
+        .fold(0.0_f64, f64::max);
+    let gamma = constrained
+        .records
+        .iter()
+        .zip(&r.result.records)
+        .flat_map(|(x, y)| x.gamma.iter().zip(&y.gamma).map(|(g, h)| (g - h).abs()))
+        .fold(0.0_f64, f64::max);
+    println!(
+        "largest differences: wake point {wake:.3e} m (|z| up to {moved:.3} m), Γ {gamma:.3e} m²/s"
+    );
+    assert!(gamma < 2e-6, "{gamma:e}");
+    assert!(wake < 1e-5, "{wake:e}");
 }
