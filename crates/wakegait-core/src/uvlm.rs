@@ -15,6 +15,29 @@
 //! the normalized cross product of the panel's diagonals (up for a level wing, the
 //! [`crate::kinematics`] n = e_c × e_s) and its area A_{p,i} = |d1 × d2|/2.
 //!
+//! **Morphing wings** (DESIGN.md §5b). A blade element that straddles a wrist has one end on
+//! the proximal segment and one on the distal, whose poses differ once the wing folds with
+//! feathering or sweeps its hand wing: one quad through its four corners would be a twisted,
+//! even self-crossing "bow tie" (with the three-axes preset the hand wing's root trailing edge
+//! lies up to c sin 30° inboard of the wrist), and that panel's near-singular influence made
+//! the non-physical loads of the three-axes paper case (−8.6 N of lift). So on a gait that is
+//! not rigid the lattice's spanwise columns are the element edges plus the wrist section in
+//! each segment's pose: the straddling element becomes two panels, each flat on its own
+//! segment, with an inactive gap panel (no ring, no collocation point; G = 0) between the two
+//! wrist columns. Each segment is then a lattice of its own, its side legs at the wrist free
+//! trailing vortices (they cancel when the two wrist columns coincide, e.g. a one-axis fold
+//! about the chord); the wake is shed from every column (the gap sheds G = 0), so it has the
+//! columns + 1 points per row, not n + 1. Per blade element the outputs take the
+//! width-weighted trailing rings of its panels.
+//!
+//! A hand wing **swept back** (ψ > 0 at some phase) turns its root trailing edge inboard of
+//! the wrist, across the arm wing: the two segments' surfaces overlap and intersect, and a
+//! lattice on intersecting surfaces is singular (collocation points pass through the other
+//! segment's vortex legs; measured: the smallest singular value of the influence matrix falls
+//! from ≈ 5 to 4·10⁻⁴ on the three-axes paper case at 40 × 4 panels, with a Vatistas core of
+//! 0.03 c̄ on the bound rings as well). [`check_gait`] refuses such a gait rather than answer
+//! wrongly.
+//!
 //! Ring and edge conventions are the wake's ([`crate::wake`]): ring (p, i) is traversed
 //! `front[i+1] → front[i] → back[i] → back[i+1]`, so G > 0 puts the bound vortex along −e_s and
 //! makes lift. Shared edges are single segments with the difference of their two rings:
@@ -76,7 +99,8 @@ use crate::ParamError;
 use crate::aero::chordwise_airspeed;
 use crate::biot_savart::{CoreModel, Points, Segments, SumOptions, induced_velocity_with};
 use crate::biot_savart::{Precision, segment_velocity};
-use crate::geometry::{BladeElements, Wing};
+use crate::geometry::{BladeElements, Section, Segment, Wing};
+use crate::kinematics::Morphing;
 use crate::kinematics::{Detail, Kinematics, V3, WingState};
 use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, Snapshot, StepRecord};
 use crate::wake::{AgeLimit, RingCirculation, Wake, WakeIntegrator, WakeMode};
@@ -405,6 +429,108 @@ fn lattice_at(
     })
 }
 
+/// The lattice's spanwise columns (module docs, "Morphing wings"): the blade-element edges,
+/// plus, on a morphing wing, the wrist section once in each segment's pose where the two
+/// segments meet, with an inactive gap panel between the two.
+struct Columns {
+    /// Kinematics whose edge sections are the columns (element sections unchanged).
+    kin: Kinematics,
+    /// Per panel column (len = columns − 1): the gap between the segments at a wrist.
+    gap: Vec<bool>,
+    /// Per blade element: its panel columns and their shares of the element's width.
+    element_panels: Vec<Vec<(usize, f64)>>,
+}
+
+impl Columns {
+    fn new(kin: &Kinematics, split_wrists: bool) -> Self {
+        let edges = &kin.elements.edges;
+        let lp = kin.wing.params.proximal_span;
+        let mut sections = Vec::with_capacity(edges.len() + 4);
+        let mut gap = Vec::new();
+        let mut element_panels = Vec::with_capacity(edges.len() - 1);
+        sections.push(edges[0]);
+        for k in 0..edges.len() - 1 {
+            let (a, b) = (edges[k], edges[k + 1]);
+            let wrist = split_wrists
+                && a.side == b.side
+                && a.segment != b.segment
+                && a.segment != Segment::Body
+                && b.segment != Segment::Body;
+            if !wrist {
+                gap.push(false);
+                element_panels.push(vec![(sections.len() - 1, 1.0)]);
+                sections.push(b);
+                continue;
+            }
+            // The wrist section in a's pose (unless a lies on the wrist), then in b's.
+            let width = (a.r - b.r).abs();
+            let mut panels = Vec::with_capacity(2);
+            let wrist_of = |s: &Section| Section {
+                r: lp,
+                segment: s.segment,
+                ..kin.wing.section(lp, s.side)
+            };
+            if (a.r - lp).abs() > 1e-12 * lp {
+                gap.push(false);
+                panels.push((sections.len() - 1, (a.r - lp).abs() / width));
+                sections.push(wrist_of(&a));
+            }
+            gap.push(true);
+            sections.push(wrist_of(&b));
+            if (b.r - lp).abs() > 1e-12 * lp {
+                gap.push(false);
+                panels.push((sections.len() - 1, (b.r - lp).abs() / width));
+                sections.push(b);
+            } else {
+                // b lies on the wrist: the column just pushed is b itself.
+                *sections.last_mut().expect("pushed") = b;
+            }
+            element_panels.push(panels);
+        }
+        let mut elements = kin.elements.clone();
+        elements.edges = sections;
+        Self {
+            kin: Kinematics {
+                elements,
+                ..kin.clone()
+            },
+            gap,
+            element_panels,
+        }
+    }
+}
+
+/// Phase samples per cycle of [`check_gait`]'s sweep scan.
+const SWEEP_SAMPLES: usize = 720;
+
+/// The gaits the UVLM can represent (module docs, "Morphing wings"): a gait whose hand wing is
+/// swept back (ψ > 0) at any phase makes the segments' surfaces intersect, and is refused with
+/// a [`ParamError`] naming `gait.shape.sweep`, its largest value in degrees and the allowed
+/// range. The sweep is scanned at 720 phases per cycle on both wings.
+pub fn check_gait(gait: &crate::kinematics::GaitParams) -> Result<(), ParamError> {
+    let omega = 2.0 * std::f64::consts::PI * gait.frequency;
+    let mut max_sweep = f64::NEG_INFINITY;
+    for k in 0..SWEEP_SAMPLES {
+        let phase = 2.0 * std::f64::consts::PI * k as f64 / SWEEP_SAMPLES as f64;
+        for wing in [&gait.left, &gait.right] {
+            // A gait that cannot be evaluated is reported by the simulation itself.
+            if let Ok(q) = wing.shape(phase, omega) {
+                max_sweep = max_sweep.max(q.sweep);
+            }
+        }
+    }
+    if max_sweep > 1e-9 {
+        return Err(ParamError::new(
+            "gait.shape.sweep",
+            max_sweep.to_degrees(),
+            "at most 0 deg over the cycle with aero.model = \"uvlm\" (a hand wing swept back \
+             crosses the arm wing: the vortex lattice on intersecting surfaces is singular)"
+                .to_string(),
+        ));
+    }
+    Ok(())
+}
+
 fn to_points(p: &[V3]) -> Points {
     let mut out = Points::with_capacity(p.len());
     for q in p {
@@ -471,6 +597,7 @@ pub fn simulate(
     ParamError::check_positive("solver.time_step", case.solver.time_step)?;
     ParamError::check_positive("flight.speed", case.body.speed)?;
     ParamError::check_positive("gait.frequency", case.gait.frequency)?;
+    check_gait(&case.gait)?;
     if params.chordwise_panels < 1 || params.chordwise_panels > MAX_CHORDWISE_PANELS {
         return Err(ParamError::new(
             "aero.chordwise_panels",
@@ -486,6 +613,13 @@ pub fn simulate(
         body: case.body,
     };
     let (n, m) = (elements.n, params.chordwise_panels);
+    // A rigid wing's segments share one pose: its wrist needs no split.
+    let rigid = |g: &Morphing| matches!(g, Morphing::Rigid { .. });
+    let cols = Columns::new(&kin, !(rigid(&case.gait.left) && rigid(&case.gait.right)));
+    let np = cols.gap.len();
+    // The active rings (not in a gap column), p-major like the lattice.
+    let active: Vec<usize> = (0..m * np).filter(|&k| !cols.gap[k % np]).collect();
+    let all_active = active.len() == m * np;
     let dt = case.solver.time_step;
     let h = 1e-4 * dt;
     let steps = case.solver.steps;
@@ -493,7 +627,7 @@ pub fn simulate(
     let mirror = case.uses_mirror_symmetry();
     let chords = elements.chords();
 
-    let mut wake = Wake::new(n + 1);
+    let mut wake = Wake::new(np + 1);
     wake.ring_circulation = RingCirculation::AtShedding;
     let wake_opts_f64 = SumOptions {
         core: case.wake.core,
@@ -505,7 +639,7 @@ pub fn simulate(
     let mut records = Vec::with_capacity(steps + 1);
     let mut snapshots = Vec::new();
     let mut next_snapshot = case.snapshot_steps.iter().peekable();
-    let mut g_prev = vec![0.0; m * n];
+    let mut g_prev = vec![0.0; m * np];
     let mut lu: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> = None;
     let mut rel_prev: Vec<V3> = Vec::new();
     let mut ws = WingState::default();
@@ -516,11 +650,11 @@ pub fn simulate(
     for step in 0..=steps {
         let t = step as f64 * dt;
         kin.evaluate_detail(t, Detail::Full, &mut ws)?;
-        let lat = lattice_at(&kin, params, t, dt, h)?;
+        let lat = lattice_at(&cols.kin, params, t, dt, h)?;
         if step == 0 {
             // The first row: its ring appears after the first shed (the oldest row's
             // circulation is never used with AtShedding).
-            wake.shed(0, lat.trailing_row(), &vec![0.0; n]);
+            wake.shed(0, lat.trailing_row(), &vec![0.0; np]);
         }
 
         // Influence matrix: reused while the lattice is the same relative to the body.
@@ -531,7 +665,12 @@ pub fn simulate(
                 .zip(&rel_prev)
                 .all(|(a, b)| (a - b).amax() <= 1e-12 * case.wing.span);
         if !same || lu.is_none() {
-            lu = Some(lat.influence(params.bound_core).lu());
+            let a = lat.influence(params.bound_core);
+            lu = Some(if all_active {
+                a.lu()
+            } else {
+                a.select_rows(&active).select_columns(&active).lu()
+            });
         }
         rel_prev = rel;
 
@@ -549,20 +688,22 @@ pub fn simulate(
         if step > 0 {
             let mut te = Segments::default();
             let row = lat.trailing_row();
-            for i in 0..n {
+            for i in 0..np {
                 let (a, b) = (row[i], row[i + 1]);
-                te.push([a.x, a.y, a.z], [b.x, b.y, b.z], -g_prev[(m - 1) * n + i]);
+                te.push([a.x, a.y, a.z], [b.x, b.y, b.z], -g_prev[(m - 1) * np + i]);
             }
-            debug_assert!(newest <= n);
+            debug_assert!(newest <= np);
             for (u, v) in u_wake.iter_mut().zip(sum_at(&te, &targets, &bound_opts)) {
                 *u += v;
             }
         }
-        let (u_wake_c, u_wake_mid) = u_wake.split_at(m * n);
+        let (u_wake_c, u_wake_mid) = u_wake.split_at(m * np);
 
         let rhs = DVector::from_iterator(
-            m * n,
-            (0..m * n).map(|c| -(lat.colloc_vrel[c] + u_wake_c[c]).dot(&lat.normal[c])),
+            active.len(),
+            active
+                .iter()
+                .map(|&c| -(lat.colloc_vrel[c] + u_wake_c[c]).dot(&lat.normal[c])),
         );
         let g_vec = lu
             .as_ref()
@@ -573,13 +714,16 @@ pub fn simulate(
                 time: t,
                 element: 0,
             })?;
-        let g: Vec<f64> = g_vec.iter().copied().collect();
+        let mut g = vec![0.0; m * np];
+        for (&k, &v) in active.iter().zip(g_vec.iter()) {
+            g[k] = v;
+        }
         if let Some(bad) = g.iter().position(|v| !v.is_finite()) {
             return Err(NumericalError::NonFinite {
                 quantity: "UVLM ring circulation",
                 step,
                 time: t,
-                element: bad % n,
+                element: bad % np,
             }
             .into());
         }
@@ -591,8 +735,8 @@ pub fn simulate(
         // The trailing rear leg merged with the newest wake ring (G_TE at the last step).
         let mut force_g = edge_g.clone();
         if step > 0 {
-            for i in 0..n {
-                force_g[lat.spanwise(m, i)] -= g_prev[(m - 1) * n + i];
+            for i in 0..np {
+                force_g[lat.spanwise(m, i)] -= g_prev[(m - 1) * np + i];
             }
         }
         let mut force = V3::zeros();
@@ -611,7 +755,7 @@ pub fn simulate(
             power += f.dot(&vrel);
         }
         if step > 0 {
-            for c in 0..m * n {
+            for &c in &active {
                 let f = lat.normal[c] * (rho * (g[c] - g_prev[c]) / dt * lat.area[c]);
                 force += f;
                 moment += (lat.colloc[c] - ws.body_position).cross(&f);
@@ -619,7 +763,13 @@ pub fn simulate(
             }
         }
         power += force.x * case.body.speed;
-        let gamma: Vec<f64> = g[(m - 1) * n..].to_vec();
+        // What every column sheds, and per blade element the width-weighted trailing ring.
+        let shed: Vec<f64> = g[(m - 1) * np..].to_vec();
+        let gamma: Vec<f64> = cols
+            .element_panels
+            .iter()
+            .map(|ps| ps.iter().map(|&(k, w)| w * shed[k]).sum())
+            .collect();
         let lift_coefficient = (0..n)
             .map(|i| {
                 let u = chordwise_airspeed(
@@ -667,15 +817,15 @@ pub fn simulate(
                     &mut wake,
                     case,
                     params,
-                    &kin,
+                    &cols.kin,
                     &lat,
                     &edge_g,
                     (step, first_free_row, mirror, h),
                     &mut segs,
                 )?;
             }
-            let next = lattice_at(&kin, params, t + dt, dt, h)?;
-            wake.shed(step + 1, next.trailing_row(), &gamma);
+            let next = lattice_at(&cols.kin, params, t + dt, dt, h)?;
+            wake.shed(step + 1, next.trailing_row(), &shed);
             wake.drop_aged(case.wake.age_limit, step + 1);
         }
         g_prev = g;

@@ -93,3 +93,64 @@ fn lift_converges_with_chordwise_panels() {
     assert!(d[1] < d[0] && d[2] < d[1], "{d:?}");
     assert!(d[2] < 0.005 * cls[3]);
 }
+
+/// A flapping wing as the rigid preset and as the same motion written as a morphing gait
+/// (radius = humerus, no sweep, constant feathering): the morphing gait's lattice splits the
+/// wrist-straddling element into two panels with a zero-width gap between coincident wrist
+/// columns (uvlm.rs, "Morphing wings"), whose free side legs must cancel. Measured: equal to
+/// round-off for the first 6 steps, then within 3e-7 of the peak force (a difference not yet
+/// traced; not the treecode, not core growth); tolerance 1e-5 of the peak, far below the
+/// ~1 % a wrong wrist treatment makes.
+#[test]
+fn split_wrist_with_coincident_columns_is_the_rigid_lattice() {
+    use wakegait_core::kinematics::ShapeFunctions;
+    let flap = FourierSeries::sine(25f64.to_radians());
+    let feather = FourierSeries::constant(4f64.to_radians());
+    // 8 uniform elements: an edge lies on each wrist (r = l/2), so the split adds only the
+    // zero-width gap and no panel.
+    let mut rigid = steady_case(0.34, 2, 8);
+    rigid.aero.spanwise_spacing = wakegait_core::geometry::Spacing::Uniform;
+    // Without core growth: a grown core depends on each filament's own |Γ|, so the two
+    // coincident side legs (G_l and −G_r) are cored differently from their merged leg.
+    rigid.wake.core_growth = None;
+    // Direct sums: the treecode's clusters (and so its 1e-7 error) change with the extra
+    // columns.
+    rigid.wake.summation = wakegait_core::treecode::Summation::Direct;
+    rigid.solver.steps = 30;
+    rigid.solver.time_step = 1.0 / 60.0;
+    rigid.gait = GaitParams::symmetric(
+        2.0,
+        0.0,
+        Morphing::Rigid {
+            flap: flap.clone(),
+            pitch: feather.clone(),
+        },
+    );
+    let mut morph = rigid.clone();
+    morph.gait = GaitParams::symmetric(
+        2.0,
+        0.0,
+        Morphing::ThreeAxes(ShapeFunctions {
+            humerus: flap.clone(),
+            radius: flap,
+            sweep: FourierSeries::constant(0.0),
+            pitch: feather,
+        }),
+    );
+    let a = simulate(&rigid, &mut |_| {}).unwrap();
+    let b = simulate(&morph, &mut |_| {}).unwrap();
+    assert!(b.final_wake.columns > a.final_wake.columns, "the wrists were split");
+    let peak = a.records.iter().fold(0.0_f64, |m, r| m.max(r.force.norm()));
+    assert!(peak > 1e-3);
+    let gmax = a
+        .records
+        .iter()
+        .flat_map(|r| r.gamma.iter())
+        .fold(0.0_f64, |m, g| m.max(g.abs()));
+    for (x, y) in a.records.iter().zip(&b.records) {
+        assert!((x.force - y.force).norm() <= 1e-5 * peak, "step {}", x.step);
+        for (g, h) in x.gamma.iter().zip(&y.gamma) {
+            assert!((g - h).abs() <= 1e-5 * gmax, "step {}", x.step);
+        }
+    }
+}

@@ -88,18 +88,26 @@ fn bad_values_name_the_field_and_range() {
 }
 
 #[test]
-fn uvlm_refuses_the_morphing_presets_it_is_not_verified_on() {
-    // The UVLM is verified on a rigid wing only (PteraSoftware's case); the three-axes paper
-    // wing gave −8.6 N of lift with it, so a morphing gait is an input error, not an answer.
-    for morphing in ["one-axis", "three-axes", "kinetic-sculpture"] {
-        let text = case("model = \"uvlm\"", "", "prescribed").replace(
+fn uvlm_takes_folding_gaits_and_refuses_a_hand_wing_swept_back() {
+    // Folding gaits (the wrist split into two flat panels, uvlm.rs "Morphing wings") are
+    // accepted; the three-axes preset sweeps the hand wing back through the arm wing, where
+    // the lattice is singular, and is an input error naming the sweep and the allowed range.
+    let with = |morphing: &str| {
+        case("model = \"uvlm\"", "", "prescribed").replace(
             "morphing = \"rigid\"",
             &format!("morphing = \"{morphing}\""),
-        );
-        let err = parse_cases(&text).unwrap_err().to_string();
-        assert!(
-            err.contains("gait.morphing") && err.contains(morphing) && err.contains("rigid"),
-            "{morphing}: {err}"
-        );
+        )
+    };
+    for morphing in ["one-axis", "kinetic-sculpture"] {
+        let cases = parse_cases(&with(morphing)).unwrap_or_else(|e| panic!("{morphing}: {e}"));
+        assert!(matches!(cases[0].params.aero.model, AeroModel::Uvlm(_)));
     }
+    let err = parse_cases(&with("three-axes")).unwrap_err().to_string();
+    assert!(
+        err.contains("gait.shape.sweep") && err.contains("three-axes") && err.contains("at most 0"),
+        "{err}"
+    );
+    // A three-axes gait whose sweep never turns back is accepted.
+    let flat = with("three-axes").replace("[solver]", "[gait.shape.sweep]\nmean = -5.0\n[solver]");
+    parse_cases(&flat).unwrap_or_else(|e| panic!("{e}"));
 }

@@ -350,16 +350,17 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         1.0 / gait.frequency,
     )?;
     let mode = wake.mode;
-    // The UVLM is verified for a rigid wing moving rigidly (PteraSoftware's flapping case,
-    // README "UVLM"); on the morphing presets it gives non-physical loads (the three-axes paper
-    // case: −8.6 N of lift), so it refuses them rather than answer wrongly.
-    if matches!(model, AeroModel::Uvlm(_)) && morphing_name != "rigid" {
-        return Err(ConfigError::invalid(
-            ctx,
-            "gait.morphing",
-            format!("\"{morphing_name}\""),
-            "\"rigid\" with aero.model = \"uvlm\" (the UVLM is not yet verified on morphing wings)",
-        ));
+    // The UVLM refuses a hand wing swept back (its surface crosses the arm wing's; the rule is
+    // wakegait_core::uvlm::check_gait's, README "UVLM").
+    if matches!(model, AeroModel::Uvlm(_)) {
+        wakegait_core::uvlm::check_gait(&gait).map_err(|e| {
+            ConfigError::invalid(
+                ctx,
+                &e.parameter,
+                format!("{:.3} (largest, deg; gait.morphing = \"{morphing_name}\")", e.value),
+                e.allowed.clone(),
+            )
+        })?;
     }
     if matches!(model, AeroModel::Uvlm(_)) && mode == WakeMode::Off {
         return Err(ConfigError::invalid(
