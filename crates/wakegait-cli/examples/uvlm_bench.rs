@@ -7,15 +7,17 @@
 //! 1. PteraSoftware's flapping case at its resolution and with its method (4 × 10 panels per
 //!    semi-wing, Δt = T/30, 3 cycles, free wake by forward Euler, direct f64 sums; the case of
 //!    `crates/wakegait-core/tests/validation_uvlm_ptera.rs`), min of 5 warm runs.
-//! 2. The paper case's three wings (built-in case file) with `aero.model = "ullt"` and
-//!    `"uvlm"` (4 chordwise panels, 40 elements, 100 steps per cycle, 3 cycles, the case's
-//!    free wake): wall time per case, mean lift, thrust, power, η = T̄U/P̄, L̄/P̄ over the last
-//!    cycle.
+//! 2. The paper case's three wings (built-in case file) with the lifting line and the UVLM
+//!    (4 chordwise panels, 40 elements, 100 steps per cycle, 3 cycles, the case's free wake):
+//!    wall time per case, mean lift, thrust, power, η = T̄U/P̄, L̄/P̄ over the last cycle; the
+//!    UVLM refuses the three-axes wings (hand wing swept back, `uvlm::check_gait`).
 
 use std::time::Instant;
+use wakegait_core::aero::AeroModel;
 use wakegait_core::biot_savart::kernel_isa;
 use wakegait_core::fixtures::ptera_flap_case;
 use wakegait_core::simulation::simulate;
+use wakegait_core::uvlm::UvlmParams;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
@@ -35,15 +37,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "PteraSoftware case (4x10 per semi-wing, 90 steps, free wake): {best:.4} s (min of 5)"
     );
 
-    let text = wakegait_io::config::DEFAULT_CASE_TOML;
+    let cases = wakegait_io::config::parse_cases(wakegait_io::config::DEFAULT_CASE_TOML)?;
     for model in ["ullt", "uvlm"] {
-        let text = text.replace("model = \"ullt\"", &format!("model = \"{model}\""));
-        let cases = wakegait_io::config::parse_cases(&text)?;
-        for c in cases {
+        for c in &cases {
             let mut p = c.params.clone();
             p.snapshot_steps.clear();
+            if model == "uvlm" {
+                p.aero.model = AeroModel::Uvlm(UvlmParams::default());
+            }
             let t0 = Instant::now();
-            let r = simulate(&p, &mut |_| {})?;
+            let r = match simulate(&p, &mut |_| {}) {
+                Ok(r) => r,
+                // The three-axes presets sweep the hand wing back (uvlm::check_gait).
+                Err(e) => {
+                    println!("{model} {:26} refused: {e}", c.name);
+                    continue;
+                }
+            };
             let wall = t0.elapsed().as_secs_f64();
             let spc = c.steps_per_cycle;
             let f = r.mean_force_last_cycle(spc);

@@ -11,7 +11,7 @@ use crate::kinematics::{BodyParams, FourierSeries, GaitParams, Morphing};
 pub use crate::rng::SplitMix64;
 use crate::simulation::{CaseParams, SolverParams};
 pub use crate::treecode::fixture::wake_sheet_case;
-use crate::uvlm::{MotionVelocity, TrailingLeg, UvlmParams, UvlmWakeStep};
+use crate::uvlm::{BoundCore, MotionVelocity, TrailingLeg, UvlmParams, UvlmWakeStep};
 use crate::wake::{CoreGrowth, Symmetry, WakeMode, WakeParams};
 
 /// Deterministic geometry for kernel throughput benchmarks (the CLI `wakegait bench` times
@@ -123,7 +123,7 @@ pub fn ptera_flap_case(nc: usize, ns: usize, spc: usize) -> CaseParams {
         aero: AeroParams {
             model: AeroModel::Uvlm(UvlmParams {
                 chordwise_panels: nc,
-                bound_core: CoreModel::Vatistas { radius: rc0 },
+                bound_core: BoundCore::Model(CoreModel::Vatistas { radius: rc0 }),
                 wake_step: UvlmWakeStep::Euler,
                 motion_velocity: MotionVelocity::BackwardDifference,
                 trailing_leg: TrailingLeg::QUARTER_STEP,

@@ -56,7 +56,7 @@
 //! with its core model and core growth), summed through
 //! [`crate::biot_savart::induced_velocity_with`]. The influence matrix is built from the
 //! scalar kernel [`crate::biot_savart::segment_velocity`] of each edge (with
-//! [`UvlmParams::bound_core`]), LU-factorized (nalgebra) once per step, or once per run when
+//! [`UvlmParams::bound_core`], default Vatistas 0.12 c̄/m), LU-factorized (nalgebra) once per step, or once per run when
 //! the lattice is the same relative to the body at every step (a rigid wing moving rigidly).
 //!
 //! **Kutta condition and wake.** Every step the trailing-edge ring's circulation is shed:
@@ -148,16 +148,45 @@ impl TrailingLeg {
     pub const QUARTER_STEP: TrailingLeg = TrailingLeg::StepFraction(0.25);
 }
 
+/// The bound rings' vortex core.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BoundCore {
+    /// Vatistas n = 2 with radius `fraction` × c̄/m, a fraction of the mean panel chord (the
+    /// default 0.12 is PteraSoftware's 0.03 c̄ at its m = 4, and shrinks with refinement so
+    /// that the lattice converges to the singular kernel's limit). A finite core keeps the lattice regular when a collocation point comes
+    /// close to another segment's legs or to the newest wake row, which happens on folding
+    /// wings: the one-axis paper case at 40 × 4 panels with the singular kernel has thrust
+    /// spikes of 0.5 N in single steps (mean thrust 10.8 mN) where the 0.03 c̄ core gives a
+    /// smooth cycle (6.2 mN).
+    PanelChordFraction(f64),
+    /// An explicit core model ([`CoreModel::None`]: the singular kernel of K&P).
+    Model(CoreModel),
+}
+
+impl BoundCore {
+    /// Vatistas n = 2 of 0.12 c̄/m.
+    pub const DEFAULT: BoundCore = BoundCore::PanelChordFraction(0.12);
+
+    /// The core model for a wing of mean chord `mean_chord` \[m\] with `m` chordwise panels.
+    pub fn model(self, mean_chord: f64, m: usize) -> CoreModel {
+        match self {
+            BoundCore::PanelChordFraction(f) => CoreModel::Vatistas {
+                radius: f * mean_chord / m as f64,
+            },
+            BoundCore::Model(m) => m,
+        }
+    }
+}
+
 /// Parameters of the UVLM.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UvlmParams {
     /// Chordwise panels m (≥ 1; default [`DEFAULT_CHORDWISE_PANELS`]).
     pub chordwise_panels: usize,
-    /// Core of the bound rings in the influence matrix and the load velocities (default
-    /// [`CoreModel::None`], the singular kernel of K&P: a collocation point never lies on an
-    /// edge, and an edge's own midpoint gets zero). The velocity the bound rings induce at wake
-    /// points always uses the wake's core.
-    pub bound_core: CoreModel,
+    /// Core of the bound rings in the influence matrix, the load velocities and the newest
+    /// wake row's legs on the wing (default [`BoundCore::DEFAULT`]). The velocity the bound
+    /// rings induce at wake points always uses the wake's core.
+    pub bound_core: BoundCore,
     /// How the free wake moves (default: the case's integrator).
     pub wake_step: UvlmWakeStep,
     /// The wing's point velocities (default exact).
@@ -170,7 +199,7 @@ impl Default for UvlmParams {
     fn default() -> Self {
         Self {
             chordwise_panels: DEFAULT_CHORDWISE_PANELS,
-            bound_core: CoreModel::None,
+            bound_core: BoundCore::DEFAULT,
             wake_step: UvlmWakeStep::default(),
             motion_velocity: MotionVelocity::default(),
             trailing_leg: TrailingLeg::QUARTER_STEP,
@@ -634,7 +663,10 @@ pub fn simulate(
         summation: case.wake.summation,
         precision: Precision::F64,
     };
-    let bound_opts = SumOptions::direct_f64(params.bound_core);
+    let bound_core = params
+        .bound_core
+        .model(case.wing.mean_chord, params.chordwise_panels);
+    let bound_opts = SumOptions::direct_f64(bound_core);
 
     let mut records = Vec::with_capacity(steps + 1);
     let mut snapshots = Vec::new();
@@ -665,7 +697,7 @@ pub fn simulate(
                 .zip(&rel_prev)
                 .all(|(a, b)| (a - b).amax() <= 1e-12 * case.wing.span);
         if !same || lu.is_none() {
-            let a = lat.influence(params.bound_core);
+            let a = lat.influence(bound_core);
             lu = Some(if all_active {
                 a.lu()
             } else {

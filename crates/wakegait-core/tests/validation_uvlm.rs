@@ -5,11 +5,14 @@
 //! Reference: Helmbold's lifting-surface slope C_Lα = 2π AR/(2 + √(AR² + 4)), which the
 //! vortex lattice is known to reproduce within a few per cent for rectangular wings (Katz &
 //! Plotkin §12.3). Tolerance 4 %: the residual starting-vortex downwash (≈ 1–2 % at 6.7 c)
-//! plus Helmbold's own approximation (measured: +0.5 % at AR 2.27). At AR 8 the same run
+//! plus Helmbold's own approximation and the bound core (measured: +3.0 % at AR 2.27 with the
+//! default Vatistas core of 0.12 c̄/m, +0.5 % with the singular kernel: the 4.5 mm core is
+//! wider than the 2 mm cosine tip panels at 20 elements). At AR 8 the same run
 //! gives −6.9 %: after 6.7 chords the wake is only 0.8 spans long, not yet steady, so the test
 //! keeps AR 2.27 (2.9 spans of wake); a longer run at higher AR is left to do. And the convergence in chordwise panels: successive
-//! differences of C_L for m = 1, 2, 4, 8 shrink (measured: 0.78 %, 0.49 %, 0.39 % of C_L at
-//! AR 20, i.e. slower than first order in 1/m at this spanwise resolution).
+//! differences of C_L for m = 1, 2, 4, 8 shrink (measured: 0.46 %, 0.30 %, 0.24 % of C_L at
+//! AR 20 with the default core, which shrinks with m; 0.78 %, 0.49 %, 0.39 % with the singular
+//! kernel: slower than first order in 1/m at this spanwise resolution).
 
 use wakegait_core::aero::{AeroModel, AeroParams};
 use wakegait_core::geometry::{Mount, Planform, WingParams};
@@ -139,7 +142,10 @@ fn split_wrist_with_coincident_columns_is_the_rigid_lattice() {
     );
     let a = simulate(&rigid, &mut |_| {}).unwrap();
     let b = simulate(&morph, &mut |_| {}).unwrap();
-    assert!(b.final_wake.columns > a.final_wake.columns, "the wrists were split");
+    assert!(
+        b.final_wake.columns > a.final_wake.columns,
+        "the wrists were split"
+    );
     let peak = a.records.iter().fold(0.0_f64, |m, r| m.max(r.force.norm()));
     assert!(peak > 1e-3);
     let gmax = a

@@ -357,7 +357,10 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
             ConfigError::invalid(
                 ctx,
                 &e.parameter,
-                format!("{:.3} (largest, deg; gait.morphing = \"{morphing_name}\")", e.value),
+                format!(
+                    "{:.3} (largest, deg; gait.morphing = \"{morphing_name}\")",
+                    e.value
+                ),
                 e.allowed.clone(),
             )
         })?;
