@@ -122,7 +122,10 @@ fn plunging_wing_lift_converges_to_theodorsen() {
 #[ignore = "30 s: the full table; the CI test runs k = 0.5"]
 fn plunging_wing_lift_table() {
     for k in [0.2, 0.5, 1.0] {
-        let e: Vec<f64> = [(4, 40), (8, 80)].iter().map(|&(m, s)| error(k, m, s)).collect();
+        let e: Vec<f64> = [(4, 40), (8, 80)]
+            .iter()
+            .map(|&(m, s)| error(k, m, s))
+            .collect();
         assert!(e[1] < e[0], "k {k}: {e:?}");
     }
 }
