@@ -20,6 +20,7 @@
 use std::time::Instant;
 use wakegait_core::simulation::simulate;
 use wakegait_core::wake::Wake;
+use wakegait_core::wake::rollup::{VortexKind, matched_nodes, rows_impulse};
 use wakegait_io::config::{self, Case};
 
 fn case(
@@ -30,7 +31,12 @@ fn case(
 ) -> Result<Case, Box<dyn std::error::Error>> {
     // A variant's `key = value` replaces the built-in case's line of that key (or is added to
     // its [wake] section).
-    let mut text = config::with_overrides(config::DEFAULT_CASE_TOML, "wake", extra);
+    let mut text = config::DEFAULT_CASE_TOML.to_string();
+    if extra.contains("core_growth =") {
+        // Another law: the built-in file's constant-law line would conflict with it.
+        text = text.replace("core_growth_delta = 500.0", "");
+    }
+    let mut text = config::with_overrides(&text, "wake", extra);
     text = text.replace("max_age_cycles = 1.0", "# (fully free: no frozen rows)");
     text = text.replace("age_action = \"freeze\"", "age_action = \"none\"");
     text = text.replace("cycles = 3", &format!("cycles = {cycles}"));
@@ -163,6 +169,51 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             print!(" {:.2}/{:.2}", percentile(&s, 0.5), percentile(&s, 0.95));
         }
         println!();
+        // The rolled-up wake (issue 18 item 5), per cycle of age (0 = W, the youngest full
+        // cycle): node distances (rows by shedding step, nodes by kind), the largest change
+        // of a node's circulation relative to the row's largest, and the rows' impulse.
+        if aw.rolled_rows() > 0 && scale == 1 {
+            for age in 0..cycles {
+                let end = (last + 1).saturating_sub(age * spc_a);
+                let start = end.saturating_sub(spc_a);
+                let (pairs, unmatched) = matched_nodes(aw, &bw, start);
+                let pairs: Vec<_> = pairs.iter().filter(|p| p.shed_step < end).collect();
+                let mut dist: Vec<f64> = pairs.iter().map(|p| p.distance * 1e3).collect();
+                dist.sort_by(f64::total_cmp);
+                let gscale = pairs
+                    .iter()
+                    .fold(0.0f64, |m, p| m.max(p.gamma.0.abs()).max(p.gamma.1.abs()));
+                let dg = pairs
+                    .iter()
+                    .fold(0.0f64, |m, p| m.max((p.gamma.0 - p.gamma.1).abs()));
+                // The fine run's rows up to the coarse run's last shed (same time span).
+                let ia = rows_impulse(aw, start..end);
+                let ib = rows_impulse(&bw, start..end);
+                let tips: Vec<f64> = {
+                    let mut v: Vec<f64> = pairs
+                        .iter()
+                        .filter(|p| p.kind == VortexKind::Tip)
+                        .map(|p| p.distance * 1e3)
+                        .collect();
+                    v.sort_by(f64::total_cmp);
+                    v
+                };
+                println!(
+                    "{:>40}  age {age}-{} T: nodes {:.2}/{:.2} mm (tips {:.2}/{:.2}), \
+                     dGamma {:.2e} of {gscale:.3}, impulse {:.2} %, {} pairs, {unmatched} rows \
+                     split differently",
+                    "",
+                    age + 1,
+                    percentile(&dist, 0.5),
+                    percentile(&dist, 0.95),
+                    percentile(&tips, 0.5),
+                    percentile(&tips, 0.95),
+                    dg / gscale.max(1e-300),
+                    100.0 * (ia - ib).norm() / ib.norm().max(1e-300),
+                    pairs.len(),
+                );
+            }
+        }
     }
     Ok(())
 }

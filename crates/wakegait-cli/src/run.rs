@@ -103,8 +103,13 @@ pub fn run_cases(
                 results::write_wake_vortices(&dir, &v).map_err(Failure::write(&dir))?;
             }
             if case.output.vtk && case.params.wake.mode != WakeMode::Off {
-                results::write_vtk_series(&dir.join("wake"), &result)
-                    .map_err(Failure::write(&dir))?;
+                results::write_vtk_series(
+                    &dir.join("wake"),
+                    &result,
+                    &case.params.wake,
+                    case.params.solver.time_step,
+                )
+                .map_err(Failure::write(&dir))?;
             }
         }
         let strengths = vortex_strengths(result.last_cycle(case.steps_per_cycle));

@@ -167,3 +167,97 @@ fn a_symmetric_run_stays_symmetric_through_the_roll_up() {
         }
     }
 }
+
+/// The paper case of [`case`] at the physical core growth, with the wake time step `shed`
+/// aero steps of T/100.
+fn physical(shed: usize) -> wakegait_core::simulation::CaseParams {
+    let mut c = common::paper_case(
+        Morphing::ThreeAxes(wakegait_core::kinematics::presets::three_axes()),
+        Planform::Rectangular,
+        16,
+        100,
+        2,
+    );
+    c.wake.mode = WakeMode::Free;
+    c.wake.core_growth = Some(wakegait_core::wake::CoreGrowth::bhagwat_leishman());
+    c.wake.shed_interval = shed;
+    c.wake.rollup = Some(Rollup { age: 0.25 * 0.5 });
+    c
+}
+
+#[test]
+fn filaments_are_the_rolled_up_part_of_the_lattice_with_its_cores() {
+    use wakegait_core::wake::rollup::filament_segments;
+    let c = physical(2);
+    let r = simulate(&c, &mut |_| {}).unwrap();
+    let w = &r.final_wake;
+    let dt = c.solver.time_step;
+    let time = c.solver.steps as f64 * dt;
+    let (g, r0) = (c.wake.core_growth.unwrap(), c.wake.core.radius().unwrap());
+    let mut fil = Segments::default();
+    filament_segments(w, &c.wake, time, dt, &mut fil);
+    let (mut rest, mut all) = (Segments::default(), Segments::default());
+    w.segments_at_time_in(
+        None,
+        &g,
+        r0,
+        time,
+        dt,
+        w.rolled_rows()..usize::MAX,
+        &mut rest,
+    );
+    w.segments_at_time(None, &g, r0, time, dt, &mut all);
+    // The filaments and the rest of the lattice are exactly the lattice: same segments, same
+    // strengths and cores, in order.
+    assert!(fil.len() > 0 && rest.len() > 0);
+    assert_eq!(fil.len() + rest.len(), all.len());
+    assert_eq!(fil.core_radius.len(), fil.len());
+    for i in 0..fil.len() {
+        assert_eq!(fil.a(i), all.a(i));
+        assert_eq!(fil.b(i), all.b(i));
+        assert_eq!(fil.gamma[i], all.gamma[i]);
+        assert_eq!(fil.core_radius[i], all.core_radius[i]);
+        assert!(fil.core_radius[i].is_finite() && fil.core_radius[i] > 0.0);
+    }
+    // The filaments end on nodes: every endpoint of a filament is a rolled-up row's node.
+    let nodes: Vec<_> = (0..w.rolled_rows())
+        .flat_map(|k| {
+            let n = w.row_nodes(k).unwrap();
+            (0..n.nodes.len())
+                .map(|m| n.position(w, k, m))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    for i in 0..fil.len() {
+        for p in [fil.a(i), fil.b(i)] {
+            let p = wakegait_core::kinematics::V3::new(p[0], p[1], p[2]);
+            assert!(nodes.contains(&p), "filament {i} ends off the nodes");
+        }
+    }
+}
+
+#[test]
+fn node_circulations_converge_under_halving_of_the_wake_time_step() {
+    // Issue 18 item 5, the part that converges: the rolled-up circulations Γ_m are set by the
+    // wing's Γ(t) (the wake does not feed back), so between Δt_w = T/40 and T/80 the node
+    // kinds agree row by row and Γ_m agrees to the mid-interval rings' O(Δt_w²): the issue's 1 %
+    // at the default T/50 against T/100 (measured 2026-12-22: 0.8 % of the largest at 20
+    // elements; 0.2 % at T/100 against T/200: second order; 1.2 % at T/40 against T/80). Node *positions* do not converge at physical viscosity
+    // (README "Free wake", round 6): not pinned here.
+    use wakegait_core::wake::rollup::matched_nodes;
+    let a = simulate(&physical(2), &mut |_| {}).unwrap();
+    let b = simulate(&physical(1), &mut |_| {}).unwrap();
+    let (aw, bw) = (&a.final_wake, &b.final_wake);
+    let since = aw.shed_step.last().unwrap() + 1 - 100;
+    let (pairs, unmatched) = matched_nodes(aw, bw, since);
+    assert!(pairs.len() > 40, "{} node pairs", pairs.len());
+    assert!(unmatched <= 1, "{unmatched} rows split differently");
+    let scale = pairs
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.gamma.0.abs()).max(p.gamma.1.abs()));
+    let worst = pairs
+        .iter()
+        .fold(0.0f64, |m, p| m.max((p.gamma.0 - p.gamma.1).abs()));
+    assert!(scale > 0.01, "largest node circulation {scale}");
+    assert!(worst < 0.01 * scale, "ΔΓ {worst:e} of {scale}");
+}

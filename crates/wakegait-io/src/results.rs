@@ -233,10 +233,45 @@ pub fn wake_polydata(
     }
 }
 
+/// The rolled-up vortex filaments of a wake (DESIGN.md §6, [`rollup::filament_segments`]):
+/// one line cell per segment, with its circulation `gamma` [m²/s] and, when the wake's cores
+/// grow, the `core_radius` \[m\] its velocity uses as cell data.
+///
+/// [`rollup::filament_segments`]: wakegait_core::wake::rollup::filament_segments
+pub fn filament_polydata(segs: &wakegait_core::biot_savart::Segments) -> crate::vtk::PolyData {
+    let points = (0..segs.len())
+        .flat_map(|i| [segs.a(i), segs.b(i)])
+        .collect();
+    let lines = (0..segs.len() as u32)
+        .map(|i| vec![2 * i, 2 * i + 1])
+        .collect();
+    let mut cell_data = vec![crate::vtk::DataArray::scalars("gamma", segs.gamma.clone())];
+    if segs.core_radius.len() == segs.len() {
+        cell_data.push(crate::vtk::DataArray::scalars(
+            "core_radius",
+            segs.core_radius.clone(),
+        ));
+    }
+    crate::vtk::PolyData {
+        points,
+        polys: vec![],
+        lines,
+        point_data: vec![],
+        cell_data,
+    }
+}
+
 /// Writes `wing_NNNNN.vtp` and `wake_NNNNN.vtp` (zlib-compressed binary) for every snapshot
 /// and the time-series indexes `wing.pvd`, `wake.pvd` (ParaView opens the .pvd files) into
-/// `dir`.
-pub fn write_vtk_series(dir: &Path, r: &SimulationResult) -> std::io::Result<()> {
+/// `dir`; with a rolled-up wake also `filaments_NNNNN.vtp` and `filaments.pvd`, its vortex
+/// filaments with circulation and core ([`filament_polydata`]; `params` and the aero step
+/// `time_step` \[s\] give the cores).
+pub fn write_vtk_series(
+    dir: &Path,
+    r: &SimulationResult,
+    params: &wakegait_core::wake::WakeParams,
+    time_step: f64,
+) -> std::io::Result<()> {
     use crate::vtk::{Encoding, PvdEntry, pvd_xml};
     let polydata_xml =
         |p: &crate::vtk::PolyData| crate::vtk::polydata_xml_encoded(p, Encoding::ZlibF32);
@@ -244,7 +279,7 @@ pub fn write_vtk_series(dir: &Path, r: &SimulationResult) -> std::io::Result<()>
     let bad = |e: crate::vtk::VtkError| {
         std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string())
     };
-    let (mut wing_entries, mut wake_entries) = (vec![], vec![]);
+    let (mut wing_entries, mut wake_entries, mut filament_entries) = (vec![], vec![], vec![]);
     for s in &r.snapshots {
         let wing_file = format!("wing_{:05}.vtp", s.step);
         let wake_file = format!("wake_{:05}.vtp", s.step);
@@ -260,6 +295,28 @@ pub fn write_vtk_series(dir: &Path, r: &SimulationResult) -> std::io::Result<()>
                 .map_err(bad)?
                 .as_bytes(),
         )?;
+        if s.wake.rolled_rows() > 0 {
+            let mut segs = wakegait_core::biot_savart::Segments::default();
+            wakegait_core::wake::rollup::filament_segments(
+                &s.wake,
+                params,
+                s.step as f64 * time_step,
+                time_step,
+                &mut segs,
+            );
+            let file = format!("filaments_{:05}.vtp", s.step);
+            write_atomic(
+                &dir.join(&file),
+                polydata_xml(&filament_polydata(&segs))
+                    .map_err(bad)?
+                    .as_bytes(),
+            )?;
+            filament_entries.push(PvdEntry {
+                time: s.t,
+                file,
+                part: 0,
+            });
+        }
         wing_entries.push(PvdEntry {
             time: s.t,
             file: wing_file,
@@ -279,5 +336,11 @@ pub fn write_vtk_series(dir: &Path, r: &SimulationResult) -> std::io::Result<()>
         &dir.join("wake.pvd"),
         pvd_xml(&wake_entries).map_err(bad)?.as_bytes(),
     )?;
+    if !filament_entries.is_empty() {
+        write_atomic(
+            &dir.join("filaments.pvd"),
+            pvd_xml(&filament_entries).map_err(bad)?.as_bytes(),
+        )?;
+    }
     Ok(())
 }

@@ -358,3 +358,83 @@ pub fn last_cycle_vortices(
     }
     out
 }
+
+/// One pair of matched vortex nodes of two runs of a case (see [`matched_nodes`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodePair {
+    /// Shedding step of the matched rows.
+    pub shed_step: usize,
+    /// Which vortex the two nodes are.
+    pub kind: VortexKind,
+    /// Distance between the nodes \[m\].
+    pub distance: f64,
+    /// Their trailed circulations Γ_m [m²/s] (self's, other's).
+    pub gamma: (f64, f64),
+}
+
+/// The vortex nodes of `a` and `b` (two runs of one case, e.g. at two time steps) matched for
+/// a convergence study: rows shed at the same step and rolled up in both, from `since_step`
+/// on; nodes by kind in their order along the span. A row pair whose node kinds differ (a run
+/// split differently) is not matched and counted in the second value returned.
+pub fn matched_nodes(a: &Wake, b: &Wake, since_step: usize) -> (Vec<NodePair>, usize) {
+    let mut out = vec![];
+    let mut unmatched = 0;
+    for r in a.first_row_shed_at_or_after(since_step)..a.rolled_rows() {
+        let step = a.shed_step[r];
+        let Ok(q) = b.shed_step.binary_search(&step) else {
+            continue;
+        };
+        let (Some(na), Some(nb)) = (a.row_nodes(r), b.row_nodes(q)) else {
+            continue;
+        };
+        let kinds = |n: &RowNodes| n.nodes.iter().map(|v| v.kind).collect::<Vec<_>>();
+        if kinds(na) != kinds(nb) {
+            unmatched += 1;
+            continue;
+        }
+        for (m, (va, vb)) in na.nodes.iter().zip(&nb.nodes).enumerate() {
+            out.push(NodePair {
+                shed_step: step,
+                kind: va.kind,
+                distance: (na.position(a, r, m) - nb.position(b, q, m)).norm(),
+                gamma: (va.gamma, vb.gamma),
+            });
+        }
+    }
+    (out, unmatched)
+}
+
+/// Linear impulse per unit density [m⁴/s] of the rows of `wake` shed in `steps` (aero steps,
+/// half-open), as a closed ring system of their own: the strips between those rows, rolled-up
+/// filaments included ([`filament_impulse`] of [`Wake::sub_rows`]).
+pub fn rows_impulse(wake: &Wake, steps: std::ops::Range<usize>) -> V3 {
+    let a = wake.first_row_shed_at_or_after(steps.start);
+    let b = wake.first_row_shed_at_or_after(steps.end).max(a);
+    let mut segs = Segments::default();
+    wake.sub_rows(a..b).segments(None, &mut segs);
+    filament_impulse(&segs)
+}
+
+/// The rolled-up filaments of `wake` at time `time` \[s\] (aero step `time_step`): the
+/// segments of the consolidated rows (the shed links on them and the filaments between them,
+/// row groups `0..rolled_rows()` of [`Wake::segments_at_time_in`]) with their circulations and,
+/// in `core_radius`, the cores the wake's velocity uses (grown with age when `params` grows
+/// them; empty without a core growth law). Empty when no row is rolled up.
+pub fn filament_segments(
+    wake: &Wake,
+    params: &super::WakeParams,
+    time: f64,
+    time_step: f64,
+    out: &mut Segments,
+) {
+    out.clear();
+    let groups = 0..wake.rolled_rows();
+    if groups.is_empty() {
+        return;
+    }
+    let growth = match (&params.core_growth, params.core.radius()) {
+        (Some(g), Some(r0)) => Some((g, r0, time, time_step)),
+        _ => None,
+    };
+    wake.lattice_segments_aged(None, growth, groups, out);
+}
