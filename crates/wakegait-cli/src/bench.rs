@@ -230,10 +230,19 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
         format!("{:.1} ms", t * 1e3),
     );
     // One design evaluation on the free wake with the defaults every case file gets (RK4 with
-    // the extrapolated far wake, δ = 500, T/50, f32, mirror, rows older than a cycle frozen),
-    // with every stage summed in full, and with AB2.
+    // the extrapolated far wake, δ = 500, T/50, f32, mirror, every row free, rolled up at
+    // T/4), with the lattice instead of the roll-up, with the previous defaults (no roll-up,
+    // rows older than a cycle frozen), with every stage summed in full, and with AB2.
     for (label, extra) in [
-        ("defaults (RK4, extrapolated far wake)", ""),
+        ("defaults (RK4, extrapolated far wake, roll-up)", ""),
+        (
+            "defaults but no roll-up (every row free)",
+            "rollup = false\n",
+        ),
+        (
+            "defaults but no roll-up, rows older than a cycle frozen",
+            "rollup = false\nmax_age_cycles = 1.0\n",
+        ),
         (
             "defaults but every RK4 stage summed in full",
             "far_wake = \"every-stage\"\n",

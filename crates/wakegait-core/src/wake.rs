@@ -158,10 +158,10 @@ pub enum CoreGrowthLaw {
 }
 
 /// Default: the constant δ = [`DEFAULT_CORE_GROWTH_DELTA`] of the earlier releases. The
-/// measured law ([`CoreGrowthLaw::BhagwatLeishman`]) with the roll-up ([`rollup`]) is an
-/// option and not yet the default: at physical δ the wake of the paper case is not yet
-/// converged under refinement, its iso-surfaces break into fragments (share 15–83 %) and the
-/// roll-up changes the wake's impulse by 12 % (README, "Free wake", round 5).
+/// measured law ([`CoreGrowthLaw::BhagwatLeishman`]) is an option, not the default: with it
+/// the rolled-up wake ([`rollup`]) of the paper case does not converge under halving of the
+/// wake time step (nodes of the last cycle 20/113 mm median/p95, impulse 55 %), where at
+/// δ = 500 it does (0.49/2.6 mm, 1.9 %; README, "Free wake", round 6).
 impl Default for CoreGrowthLaw {
     fn default() -> Self {
         Self::Constant {
@@ -335,12 +335,12 @@ pub fn default_shed_interval(steps_per_cycle: usize) -> usize {
         .unwrap_or(1)
 }
 
-/// Default age limit of a case file's free wake in gait cycles: rows older than one cycle stop
-/// moving (they still induce; W, the last cycle, stays fully free, and the run takes about
-/// half the time). With the roll-up of [`rollup`] the old wake is a few filaments per row and
-/// `age_action = "none"` costs little more. Case files turn the limit into
+/// Default age limit of a case file's free wake in gait cycles: none, every row moves. A case
+/// file's free wake rolls up by default ([`rollup::DEFAULT_ROLLUP`]), so the old wake is a few
+/// filaments per row and moving it costs little (README "Free wake", round 6; earlier
+/// releases froze rows older than one cycle). Case files turn a limit into
 /// [`WakeParams::age_limit`] (steps); the core's [`WakeParams::default`] has no limit.
-pub const DEFAULT_FREEZE_AFTER_CYCLES: Option<f64> = Some(1.0);
+pub const DEFAULT_FREEZE_AFTER_CYCLES: Option<f64> = None;
 
 /// Wake parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -361,7 +361,7 @@ pub struct WakeParams {
     /// Arithmetic of direct sums of the free wake (default f32).
     pub precision: Precision,
     /// Core radius growing with the age of each segment (default: [`CoreGrowth::default`],
-    /// Bhagwat–Leishman with the strain correction; None = constant core).
+    /// the constant δ; None = constant core).
     pub core_growth: Option<CoreGrowth>,
     /// Time integrator of a free wake (default [`WakeIntegrator::RungeKutta4`]).
     pub integrator: WakeIntegrator,
@@ -370,8 +370,8 @@ pub struct WakeParams {
     /// How Runge–Kutta steps sum the old wake (default [`FarWake::Extrapolated`]).
     pub far_wake: FarWake,
     /// Roll-up of rows older than τ_c into vortex filaments ([`rollup`]; default None: the
-    /// core does not know the cycle length, case files default to
-    /// [`rollup::DEFAULT_ROLLUP_AGE_CYCLES`]).
+    /// core does not know the cycle length; a case file's free wake with a core rolls up
+    /// ([`rollup::DEFAULT_ROLLUP`]) at [`rollup::DEFAULT_ROLLUP_AGE_CYCLES`]).
     pub rollup: Option<Rollup>,
 }
 

@@ -30,6 +30,8 @@ fn case(rollup: Option<f64>) -> CaseParams {
         2,
     );
     c.wake.mode = WakeMode::Free;
+    // The physical core growth (the module docs' case; WakeParams::default has the constant δ).
+    c.wake.core_growth = Some(wakegait_core::wake::CoreGrowth::bhagwat_leishman());
     c.wake.rollup = rollup.map(|cycles| Rollup { age: cycles * 0.5 });
     c
 }
@@ -209,7 +211,7 @@ fn filaments_are_the_rolled_up_part_of_the_lattice_with_its_cores() {
     w.segments_at_time(None, &g, r0, time, dt, &mut all);
     // The filaments and the rest of the lattice are exactly the lattice: same segments, same
     // strengths and cores, in order.
-    assert!(fil.len() > 0 && rest.len() > 0);
+    assert!(!fil.is_empty() && !rest.is_empty());
     assert_eq!(fil.len() + rest.len(), all.len());
     assert_eq!(fil.core_radius.len(), fil.len());
     for i in 0..fil.len() {

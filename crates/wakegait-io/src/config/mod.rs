@@ -48,7 +48,7 @@ use wakegait_core::wake::{
     AgeLimit, CoreGrowth, CoreGrowthLaw, DEFAULT_BHAGWAT_LEISHMAN_A1, DEFAULT_CORE_GROWTH_DELTA,
     DEFAULT_FAR_WAKE_OMEGA_DT, DEFAULT_FREEZE_AFTER_CYCLES, FarWake, Precision, RingCirculation,
     Rollup, Symmetry, WakeIntegrator, WakeMode, WakeParams, default_shed_interval,
-    rollup::DEFAULT_ROLLUP_AGE_CYCLES,
+    rollup::{DEFAULT_ROLLUP, DEFAULT_ROLLUP_AGE_CYCLES},
 };
 
 /// The built-in default case file: the paper comparison of DESIGN.md §12.

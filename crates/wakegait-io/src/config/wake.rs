@@ -103,7 +103,8 @@ pub(super) fn validate_wake(
     }
     let core_growth = core_growth(ctx, wk, d.core_growth, core.radius().is_some())?;
     let far_wake = far_wake(ctx, wk, d.far_wake)?;
-    let rollup = rollup(ctx, wk, cycle_time)?;
+    let rollup_default = DEFAULT_ROLLUP && mode == WakeMode::Free && core.radius().is_some();
+    let rollup = rollup(ctx, wk, cycle_time, rollup_default)?;
     Ok(WakeParams {
         rollup,
         far_wake,
@@ -262,21 +263,33 @@ fn core_growth(
 
 /// `wake.rollup` and `wake.rollup_age_cycles` (τ_c in cycles, default
 /// [`DEFAULT_ROLLUP_AGE_CYCLES`]; a row is consolidated at the first shed at which it is at
-/// least τ_c old).
-fn rollup(ctx: &str, wk: &RawWake, cycle_time: f64) -> Result<Option<Rollup>, ConfigError> {
+/// least τ_c old). `default`: whether the wake rolls up when `wake.rollup` is absent
+/// ([`DEFAULT_ROLLUP`] for a free wake with a core).
+fn rollup(
+    ctx: &str,
+    wk: &RawWake,
+    cycle_time: f64,
+    default: bool,
+) -> Result<Option<Rollup>, ConfigError> {
     let cycles = wk
         .rollup_age_cycles
         .map(|v| check_range(ctx, "wake.rollup_age_cycles", v, 0.0, 1e3, true))
         .transpose()?;
-    // Default off (the roll-up is an option until it converges, README "Free wake"); a
-    // prescribed wake is not unstable and has no use for it either.
-    match wk.rollup.unwrap_or(false) {
+    // A prescribed wake is not unstable and has no use for it; a wake without a core would
+    // make its nodes singular.
+    match wk.rollup.unwrap_or(default) {
         false => match cycles {
-            Some(v) => Err(ConfigError::invalid(
+            Some(v) if wk.rollup == Some(false) => Err(ConfigError::invalid(
                 ctx,
                 "wake.rollup_age_cycles",
                 v,
                 "absent with wake.rollup = false",
+            )),
+            Some(v) => Err(ConfigError::invalid(
+                ctx,
+                "wake.rollup_age_cycles",
+                v,
+                "absent without a roll-up (a prescribed wake, or core_model = \"none\")",
             )),
             None => Ok(None),
         },
