@@ -2,7 +2,12 @@
 //! `three-axes-rectangular` case, fully free (no frozen rows), 2 cycles, defaults otherwise,
 //! run at its wake time step Δt_w and at Δt_w/2. Rows of W (the last cycle) are matched by
 //! shedding step; the table gives the median and the 95th percentile of the distance over all
-//! of W and by age.
+//! of W and by age. With a rolled-up wake (the default, issue 18 item 5) it also prints, per
+//! cycle of age (0 = W), the distances of the vortex nodes (rows by shedding step, nodes by
+//! kind in span order, `rollup::matched_nodes`), the largest change of a node's circulation
+//! and the change of the rows' linear impulse (`rollup::rows_impulse`). README "Free wake",
+//! round 6: `-- --cycles 3 'rollup = true'` and the physical variant
+//! `'core_growth = "bhagwat-leishman";strain_correction = true'`.
 //!
 //! ```sh
 //! cargo run --release -p wakegait-cli --example wake_convergence                  # defaults

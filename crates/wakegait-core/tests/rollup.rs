@@ -1,7 +1,7 @@
 //! Roll-up of the near wake (`wakegait_core::wake::rollup`, DESIGN.md §6).
 //!
 //! Case: the paper's flight condition (0.34 m span, 0.15 m chord, U = 1 m/s, f = 2 Hz), the
-//! three-axes gait, a free wake at the physical core growth (Bhagwat–Leishman), 16 elements,
+//! three-axes gait, a free wake at the default core growth (constant δ = 500), 16 elements,
 //! 40 steps per cycle, 2 cycles, rows rolled up at τ_c = T/4. Checked:
 //! - Kelvin: every point of the lattice (wing + near wake + rolled-up filaments) balances
 //!   (Σ Γ in = Σ Γ out) to round-off, and each row's node circulations sum to its total
@@ -30,8 +30,6 @@ fn case(rollup: Option<f64>) -> CaseParams {
         2,
     );
     c.wake.mode = WakeMode::Free;
-    // The physical core growth (the module docs' case; WakeParams::default has the constant δ).
-    c.wake.core_growth = Some(wakegait_core::wake::CoreGrowth::bhagwat_leishman());
     c.wake.rollup = rollup.map(|cycles| Rollup { age: cycles * 0.5 });
     c
 }
@@ -108,13 +106,14 @@ fn impulse_change(mode: WakeMode) -> f64 {
 
 #[test]
 fn consolidation_keeps_the_wake_impulse_to_the_measured_accuracy() {
-    // Measured 2026-12-21 (16 elements, T/40, two cycles, the wake's lattice without the bound
+    // Measured 2026-12-22 (16 elements, T/40, two cycles, the wake's lattice without the bound
     // strip, a closed system): a prescribed (flat, undistorted) wake changes by 2.2 %, the
     // residual of the strips' trailed strengths differing from the row's mean and of the shed
-    // vorticity inside a run collapsing; a free wake at physical viscosity by 12.4 %: its sheet
-    // is distorted (Kelvin–Helmholtz) before it rolls up, and a centroid per run does not keep
-    // the bilinear Σ T b × f of a wound-up run. Physics bound for the flat wake, regression pin
-    // for the free one (the open issue: README "Free wake").
+    // vorticity inside a run collapsing; a free wake at the default δ = 500 by 7.0 %: its
+    // sheet is distorted before it rolls up, and a centroid per run does not keep the bilinear
+    // Σ T b × f of a wound-up run. Physics bound for the flat wake, regression pin for the
+    // free one. (At the physical δ the free wake is chaotic: 12 % on the AVX2 path, 21 % with
+    // WAKEGAIT_SIMD=scalar; not pinned.)
     let flat = impulse_change(WakeMode::Prescribed);
     assert!(flat < 0.03, "prescribed wake: impulse changed by {flat:e}");
     let free = impulse_change(WakeMode::Free);

@@ -38,8 +38,9 @@
 //! first moment Σ t_j x_j of the row's trailed vorticity along the row; I changes through the
 //! two strips' T_j differing from their mean t_j, the shed vorticity inside a run (its edges
 //! collapse), and, in a distorted sheet, through Σ T_j b_j × f_j ≠ (Σ T_j) B × F over a run
-//! (measured and tested, `tests/rollup.rs`: 2.2 % for a flat wake, 12.4 % for a free wake at
-//! physical viscosity rolled up at T/4).
+//! (measured and tested, `tests/rollup.rs`: 2.2 % for a flat wake, 7.0 % for a free wake at
+//! δ = 500 consolidated after the fact; 12–21 % at physical viscosity, where the free wake is
+//! chaotic).
 //!
 //! **Mirror symmetry.** With `mirror` the right half is the exact mirror of the left (owner
 //! map reflected, positions y → −y, Γ_m → −Γ_m since t_(n−j) = −t_j for a symmetric Γ), so
