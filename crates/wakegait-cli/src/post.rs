@@ -7,15 +7,17 @@
 //! [`Snapshot::lattice`] returns with the lattice ([`FieldParams::for_core`]: the Gaussian-smoothed
 //! filament closed form with σ = each segment's own core radius, i.e. the vorticity of the
 //! Lamb–Oseen core the velocity uses, grown with the segment's age when the wake's cores grow;
-//! the core's default cutoff and floor), on a grid around the wake of the last cycle and the
-//! wing. Section arrows use the same segments and cores.
+//! the core's default cutoff and floor), on a grid around the wing and [`FRAME_CYCLES`] cycles
+//! of wake behind it ([`iso_surfaces`]; spacing σ/2 of the drawn median core within the budget
+//! [`GRID_POINTS`]). Section arrows use the same segments and cores.
 
 use std::path::Path;
 
 use wakegait_core::biot_savart::{Points, Precision, Segments, SumOptions, induced_velocity_with};
 use wakegait_core::field::isosurface::{TriMesh, marching_cubes};
 use wakegait_core::field::{
-    DEFAULT_CORE_RADIUS, FieldParams, Grid, GridResolution, velocity_at_with, vorticity_field,
+    DEFAULT_CORE_RADIUS, FieldParams, Grid, GridResolution, drawn_core_radius, velocity_at_with,
+    vorticity_field,
 };
 use wakegait_core::kinematics::{V3, WingState};
 use wakegait_core::metrics::HalfStroke;
@@ -45,8 +47,16 @@ pub const ISO_LEVELS: [(f64, [u8; 3], &str); 4] = [
 /// iso-level, 100 1/s).
 pub const VTK_ZERO_OMEGA: f64 = 1.0;
 
-/// Grid points of the vorticity grid per snapshot (spacing follows from the box).
-pub const GRID_POINTS: usize = 400_000;
+/// Point budget of the figures' vorticity grid per snapshot: the cost bound of
+/// [`GridResolution::Resolving`] (README, "Iso-surfaces behind the robot": its cost and output size).
+pub const GRID_POINTS: usize = 1_500_000;
+
+/// Point budget of the grid of each half-stroke's volumes ([`wakegait_core::metrics::half_stroke_volumes`]).
+pub const VOLUME_GRID_POINTS: usize = 400_000;
+
+/// Camera azimuth and elevation [deg] of the iso-surface figures: from the side and above,
+/// the robot at the right and its wake trailing to the left (the seed's Fig. 4).
+pub const ISO_VIEW: (f64, f64) = (-120.0, 20.0);
 
 /// A chosen instant of the last cycle.
 #[derive(Debug, Clone)]
@@ -130,8 +140,14 @@ fn lattice(s: &Snapshot, case: &Case) -> (Segments, FieldParams) {
     s.lattice(&case.params.wake, case.params.solver.time_step)
 }
 
-/// Bounding box of the wake rows shed in the last `rows` steps and the wing.
-fn recent_box(s: &Snapshot, rows: usize) -> ([f64; 3], [f64; 3]) {
+/// Gait cycles of wake behind the wing that the iso-surface figures frame (the seed's Fig. 4
+/// shows the vortices of the last strokes trailing behind the robot; issue 18 asks for two
+/// cycles at least).
+pub const FRAME_CYCLES: f64 = 2.5;
+
+/// Bounding box of the wing and of the wake points at most `length` \[m\] behind the wing's
+/// rearmost trailing-edge point (in x).
+fn frame_box(s: &Snapshot, length: f64) -> ([f64; 3], [f64; 3]) {
     let mut lo = [f64::MAX; 3];
     let mut hi = [f64::MIN; 3];
     let mut add = |p: &V3| {
@@ -140,12 +156,83 @@ fn recent_box(s: &Snapshot, rows: usize) -> ([f64; 3], [f64; 3]) {
             hi[d] = hi[d].max(*v);
         }
     };
-    let first = s.wake.rows().saturating_sub(rows);
-    for r in first..s.wake.rows() {
-        s.wake.row(r).iter().for_each(&mut add);
-    }
+    let x_min = wing_rear(&s.wing) - length;
+    s.wake
+        .points
+        .iter()
+        .filter(|p| p.x >= x_min)
+        .for_each(&mut add);
     s.wing.edge_leading.iter().for_each(&mut add);
+    s.wing.edge_trailing.iter().for_each(&mut add);
     (lo, hi)
+}
+
+/// x of the wing's rearmost trailing-edge point \[m\].
+fn wing_rear(w: &WingState) -> f64 {
+    w.edge_trailing.iter().map(|p| p.x).fold(f64::MAX, f64::min)
+}
+
+/// How far an iso-surface reaches behind the wing \[m\]: the wing's rearmost trailing-edge x
+/// minus the surface's smallest x (0 for an empty surface).
+pub fn behind_wing(w: &WingState, mesh: &TriMesh) -> f64 {
+    mesh.vertices
+        .iter()
+        .map(|v| wing_rear(w) - v[0])
+        .fold(0.0, f64::max)
+}
+
+/// The ω_x field and iso-surfaces of one snapshot, as the figures draw them.
+pub struct IsoSurfaces {
+    /// The grid: the wing and [`FRAME_CYCLES`] cycles of wake behind it (margin 3 σ0), spacing
+    /// [`GridResolution::Resolving`] the drawn cores within [`GRID_POINTS`].
+    pub grid: Grid,
+    /// ω_x at the grid points [1/s].
+    pub omega_x: Vec<f64>,
+    /// One mesh per [`ISO_LEVELS`] entry (same order); negative levels enclose ω_x ≤ level.
+    pub meshes: Vec<TriMesh>,
+    /// The core radius the grid is chosen for \[m\]: the |Γ|ℓ-weighted median core of the
+    /// segments reaching the lowest level ([`drawn_core_radius`]; σ0 if none).
+    pub drawn_core_radius: f64,
+}
+
+/// [`IsoSurfaces`] of a snapshot's lattice `segs` (with its `field` parameters).
+pub fn iso_surfaces(
+    s: &Snapshot,
+    case: &Case,
+    segs: &Segments,
+    field: &FieldParams,
+) -> Result<IsoSurfaces, Failure> {
+    let sigma0 = field.vorticity.sigma().unwrap_or(DEFAULT_CORE_RADIUS);
+    let lowest = ISO_LEVELS.iter().fold(f64::MAX, |a, l| a.min(l.0.abs()));
+    let drawn = drawn_core_radius(segs, sigma0, lowest, 0.5).unwrap_or(sigma0);
+    let period = case.steps_per_cycle as f64 * case.params.solver.time_step;
+    let (lo, hi) = frame_box(s, FRAME_CYCLES * case.params.body.speed * period);
+    let resolution = GridResolution::Resolving {
+        sigma: drawn,
+        max_points: GRID_POINTS,
+    };
+    let grid = Grid::around(lo, hi, 3.0 * sigma0, resolution).map_err(Failure::step("grid"))?;
+    let omega = vorticity_field(segs, &grid, field).map_err(Failure::step("vorticity"))?;
+    let omega_x: Vec<f64> = omega.iter().map(|w| w[0]).collect();
+    let neg: Vec<f64> = omega_x.iter().map(|v| -v).collect();
+    let meshes = ISO_LEVELS
+        .iter()
+        .map(|&(level, _, _)| {
+            // Negative levels: negate field and level so the inside is where ω_x ≤ level.
+            if level > 0.0 {
+                marching_cubes(&omega_x, &grid, level)
+            } else {
+                marching_cubes(&neg, &grid, -level)
+            }
+            .map_err(Failure::step("iso-surface"))
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(IsoSurfaces {
+        grid,
+        omega_x,
+        meshes,
+        drawn_core_radius: drawn,
+    })
 }
 
 /// Triangles of the wing (leading-to-trailing-edge quads) and per-vertex Γ (mean of the
@@ -218,6 +305,21 @@ pub struct CasePost {
     /// Per iso-surface (phase × level): the share of its area in components that each hold
     /// < 2 % of it ([`TriMesh::fragment_share`]) and its component count.
     pub iso_fragments: Vec<IsoFragments>,
+    /// The iso-surface grid of each figure phase.
+    pub iso_grids: Vec<IsoGrid>,
+}
+
+/// The grid of one phase's iso-surfaces: its spacing against the core it should resolve.
+pub struct IsoGrid {
+    pub step: usize,
+    pub phase: String,
+    /// Cubic spacing h \[m\].
+    pub spacing: f64,
+    pub points: usize,
+    /// [`IsoSurfaces::drawn_core_radius`] \[m\].
+    pub drawn_core_radius: f64,
+    /// h ≤ σ/2 for that core (false: the point budget [`GRID_POINTS`] set h).
+    pub resolves: bool,
 }
 
 /// Fragmentation of one iso-surface (issue 10: coherent surfaces have `share` ≤ 0.02).
@@ -228,6 +330,8 @@ pub struct IsoFragments {
     pub level: f64,
     pub share: f64,
     pub components: usize,
+    /// [`behind_wing`] \[m\].
+    pub behind_wing: f64,
 }
 
 /// Components holding less than this fraction of an iso-surface's area count as fragments.
@@ -252,6 +356,7 @@ pub fn post_process(
         iso_views: vec![],
         omega_volume_100: vec![],
         iso_fragments: vec![],
+        iso_grids: vec![],
     };
     let mut sections = vec![];
     let mut wing_views = vec![];
@@ -262,25 +367,13 @@ pub fn post_process(
         };
         stage(&format!("fields at {}", ph.label));
         let (segs, field) = lattice(s, case);
-        // Grid margin: 3 σ0 around the recent wake (σ0 the wake's initial core).
-        let sigma = field.vorticity.sigma().unwrap_or(DEFAULT_CORE_RADIUS);
-        let (lo, hi) = recent_box(s, case.steps_per_cycle);
-        let grid = Grid::around(lo, hi, 3.0 * sigma, GridResolution::MaxPoints(GRID_POINTS))
-            .map_err(Failure::step("grid"))?;
-        let omega = vorticity_field(&segs, &grid, &field).map_err(Failure::step("vorticity"))?;
-        let wx: Vec<f64> = omega.iter().map(|w| w[0]).collect();
+        let iso = iso_surfaces(s, case, &segs, &field)?;
+        let grid = iso.grid;
+        let wx = &iso.omega_x;
         let mut meshes = vec![];
         let mut legend = vec![];
         let mut vol100 = 0.0;
-        for (level, color, label) in ISO_LEVELS {
-            // Negative levels: negate field and level so the inside is where ω_x ≤ level.
-            let mesh = if level > 0.0 {
-                marching_cubes(&wx, &grid, level)
-            } else {
-                let neg: Vec<f64> = wx.iter().map(|v| -v).collect();
-                marching_cubes(&neg, &grid, -level)
-            }
-            .map_err(Failure::step("iso-surface"))?;
+        for ((level, color, label), mesh) in ISO_LEVELS.into_iter().zip(iso.meshes) {
             if level.abs() == 100.0 {
                 vol100 += mesh.enclosed_volume().abs();
             }
@@ -290,6 +383,7 @@ pub fn post_process(
                 level,
                 share: mesh.fragment_share(FRAGMENT_FRACTION),
                 components: mesh.component_areas().len(),
+                behind_wing: behind_wing(&s.wing, &mesh),
             });
             if case.output.vtk {
                 let sign = if level > 0.0 { "p" } else { "m" };
@@ -314,6 +408,14 @@ pub fn post_process(
                 legend.push((color, label.to_string()));
             }
         }
+        post.iso_grids.push(IsoGrid {
+            step: s.step,
+            phase: ph.label.clone(),
+            spacing: grid.spacing[0],
+            points: grid.len(),
+            drawn_core_radius: iso.drawn_core_radius,
+            resolves: grid.resolves(iso.drawn_core_radius),
+        });
         post.omega_volume_100.push(vol100);
         if case.output.vtk {
             let path = vtk.join(format!("grid_{:05}.vti", s.step));
@@ -342,8 +444,8 @@ pub fn post_process(
             ..Default::default()
         });
         let mut scene = Scene {
-            width: 1000,
-            height: 750,
+            width: 1200,
+            height: 650,
             title: format!(
                 "{}: ω_x iso-surfaces, {} (t = {:.3} s)",
                 case.name, ph.label, s.t
@@ -352,7 +454,7 @@ pub fn post_process(
             legend,
             ..Default::default()
         };
-        scene.fit_camera(-140.0, 25.0);
+        scene.fit_camera(ISO_VIEW.0, ISO_VIEW.1);
         let view = render_scene(&scene).map_err(Failure::figure("iso view"))?;
         png(
             &figs.join(format!("iso_{:05}.png", s.step)),
@@ -580,6 +682,25 @@ pub fn fragments_json(f: &[IsoFragments]) -> serde_json::Value {
                     "level_1_s": x.level,
                     "share": x.share,
                     "components": x.components,
+                    "behind_wing_m": x.behind_wing,
+                })
+            })
+            .collect(),
+    )
+}
+
+/// `summary.json`'s `iso_grid`: the grid of each figure phase's iso-surfaces.
+pub fn iso_grids_json(g: &[IsoGrid]) -> serde_json::Value {
+    serde_json::Value::Array(
+        g.iter()
+            .map(|x| {
+                serde_json::json!({
+                    "step": x.step,
+                    "phase": x.phase,
+                    "spacing_m": x.spacing,
+                    "points": x.points,
+                    "drawn_core_radius_m": x.drawn_core_radius,
+                    "resolves_drawn_core": x.resolves,
                 })
             })
             .collect(),

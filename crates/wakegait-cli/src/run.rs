@@ -156,6 +156,7 @@ pub fn run_cases(
         if let Some((_, p, _, _)) = comparison.last().filter(|c| c.0 == case.name) {
             summary["omega_x_100_volume_m3"] = json!(p.omega_volume_100);
             summary["iso_fragment_share"] = crate::post::fragments_json(&p.iso_fragments);
+            summary["iso_grid"] = crate::post::iso_grids_json(&p.iso_grids);
         }
         summaries.push(summary.clone());
         runs.push(CaseRun {
@@ -197,7 +198,7 @@ fn half_stroke_volumes(
         case.steps_per_cycle,
         &case.params.wake,
         &levels,
-        post::GRID_POINTS,
+        post::VOLUME_GRID_POINTS,
         FieldParams::for_core(case.params.wake.core)
             .vorticity
             .floor(),

@@ -65,7 +65,7 @@ pub mod vorticity;
 
 pub use differences::{curl_on_grid, divergence_on_grid};
 pub use erf::{erf, erfc};
-pub use grid::{Grid, GridResolution, MAX_GRID_POINTS};
+pub use grid::{CELLS_PER_CORE, Grid, GridResolution, MAX_GRID_POINTS};
 pub use isosurface::{CORNERS, EDGE_CORNERS, EdgeStats, TriMesh, marching_cubes};
 pub use vorticity::{segment_vorticity, vorticity_at, vorticity_on_grid, vorticity_on_grid_above};
 
@@ -286,6 +286,48 @@ pub fn velocity_on_grid(segments: &Segments, grid: &Grid, core: CoreModel) -> Ve
 }
 
 // ---------------------------------------------------------------------------------------------
+// Which cores a grid must resolve
+// ---------------------------------------------------------------------------------------------
+
+/// The Gaussian core radius σ \[m\] that an iso-surface at |ω| = `level` [1/s] draws, for
+/// choosing its grid ([`GridResolution::Resolving`]): the |Γ|ℓ-weighted `quantile` (0..=1) of
+/// the core radii of the segments whose own peak vorticity |Γ|/(πσ²) (the centre of a
+/// Gaussian filament, [`vorticity`]) reaches `level` (segments without their own radius have
+/// `sigma_default`). Weighting by |Γ|ℓ (a segment's integral of |ω|) counts cores by how much
+/// of the surface they make, not by how many segments they are cut into. `None` if no segment
+/// reaches the level or `quantile` is outside 0..=1.
+pub fn drawn_core_radius(
+    segments: &Segments,
+    sigma_default: f64,
+    level: f64,
+    quantile: f64,
+) -> Option<f64> {
+    if !(0.0..=1.0).contains(&quantile) {
+        return None;
+    }
+    let mut cores: Vec<(f64, f64)> = (0..segments.len())
+        .filter_map(|i| {
+            let sigma = segments.core_radius_or(i, sigma_default);
+            let g = segments.gamma[i].abs();
+            let (a, b) = (segments.a(i), segments.b(i));
+            let len = (0..3).map(|d| (a[d] - b[d]).powi(2)).sum::<f64>().sqrt();
+            (g / (std::f64::consts::PI * sigma * sigma) >= level && len > 0.0)
+                .then_some((sigma, g * len))
+        })
+        .collect();
+    cores.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = cores.iter().map(|c| c.1).sum();
+    let mut acc = 0.0;
+    for &(sigma, w) in &cores {
+        acc += w;
+        if acc >= quantile * total {
+            return Some(sigma);
+        }
+    }
+    cores.last().map(|c| c.0)
+}
+
+// ---------------------------------------------------------------------------------------------
 // Vorticity by method
 // ---------------------------------------------------------------------------------------------
 
@@ -316,6 +358,24 @@ pub fn vorticity_field(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn drawn_core_radius_weighs_cores_by_circulation_and_length() {
+        let mut s = Segments::default();
+        // A strong thin core (σ = 2 mm, 1 m long), a strong wide one (σ = 8 mm, 3 m long) and a
+        // weak one that never reaches 100 1/s (Γ/(πσ²) = 32 1/s).
+        s.push([0.0; 3], [1.0, 0.0, 0.0], 0.1);
+        s.core_radius.push(0.002);
+        s.push([0.0; 3], [3.0, 0.0, 0.0], 0.1);
+        s.core_radius.push(0.008);
+        s.push([0.0; 3], [10.0, 0.0, 0.0], 0.01);
+        s.core_radius.push(0.01);
+        assert_eq!(drawn_core_radius(&s, 0.01, 100.0, 0.0), Some(0.002));
+        assert_eq!(drawn_core_radius(&s, 0.01, 100.0, 0.25), Some(0.002));
+        assert_eq!(drawn_core_radius(&s, 0.01, 100.0, 0.5), Some(0.008));
+        assert_eq!(drawn_core_radius(&s, 0.01, 1e6, 0.5), None);
+        assert_eq!(drawn_core_radius(&s, 0.01, 100.0, 1.5), None);
+    }
 
     #[test]
     fn default_sigma_is_the_default_core_radius() {

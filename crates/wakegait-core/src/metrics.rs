@@ -27,8 +27,8 @@
 use crate::ParamError;
 use crate::biot_savart::Segments;
 use crate::field::{
-    DEFAULT_CUTOFF_SIGMAS, FieldParams, Grid, GridResolution, VorticityMethod, marching_cubes,
-    vorticity_field,
+    DEFAULT_CUTOFF_SIGMAS, FieldParams, Grid, GridResolution, VorticityMethod, drawn_core_radius,
+    marching_cubes, vorticity_field,
 };
 use crate::kinematics::V3;
 use crate::simulation::{SimulationResult, StepRecord};
@@ -234,8 +234,10 @@ pub fn rings_shed_in(
 /// ([`vorticity_field`] with Gaussian filaments, each segment's σ its own core radius, grown to
 /// its age when `wake.core_growth` is set, as the wake's velocity used; contributions below
 /// `floor` [1/s] dropped) of the rings shed in each half-stroke of the last cycle
-/// ([`rings_shed_in`]) on a grid of at most `max_points` points around them (margin 3σ of the
-/// widest core), and the volume enclosed by each marching-cubes iso-surface. A wake without a
+/// ([`rings_shed_in`]) on a grid around them (margin 3σ of the widest core) whose spacing
+/// resolves the |Γ|ℓ-weighted median core that the lowest |level| draws
+/// ([`drawn_core_radius`], [`GridResolution::Resolving`]: h ≤ σ/2) within at most `max_points`
+/// points, and the volume enclosed by each marching-cubes iso-surface. A wake without a
 /// core (singular kernel) has no volumes (`None`).
 /// With `as_shed` every segment keeps the initial core σ0 instead (the vorticity at the
 /// concentration it was shed with, where the wake has carried it: the reading of a model
@@ -275,10 +277,18 @@ pub fn half_stroke_volumes(
             return Ok(vec![0.0; levels.len()]);
         }
         let widest = segments.core_radius.iter().fold(sigma, |a, &b| a.max(b));
+        // The grid resolves the median core the lowest level draws (h ≤ σ/2) unless that
+        // exceeds the budget: a point budget alone would make h follow the box, which a
+        // scattered wake can make several times coarser than its cores.
+        let lowest = levels.iter().fold(f64::MAX, |a, l| a.min(l.abs()));
+        let drawn = drawn_core_radius(&segments, sigma, lowest, 0.5).unwrap_or(sigma);
         let grid = Grid::around_segments(
             &segments,
             3.0 * widest,
-            GridResolution::MaxPoints(max_points),
+            GridResolution::Resolving {
+                sigma: drawn,
+                max_points,
+            },
         )?;
         let field = FieldParams {
             core: wake.core,

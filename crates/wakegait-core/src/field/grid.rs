@@ -3,8 +3,10 @@
 //! A [`Grid`] is a VTK ImageData lattice: point (i, j, k) sits at
 //! `origin + (i·hx, j·hy, k·hz)` and has the linear index `i + nx·(j + ny·k)` (x fastest).
 //! Every per-point array of [`crate::field`] (velocity, vorticity, iso-surface input) uses that
-//! order. [`Grid::around`] builds the grid covering a box with cubic cells, from a spacing or a
-//! point budget ([`GridResolution`]); every constructor validates (finite origin, spacing > 0,
+//! order. [`Grid::around`] builds the grid covering a box with cubic cells, from a spacing, a
+//! point budget, or the core it must resolve within a budget ([`GridResolution::Resolving`]:
+//! h = σ/[`CELLS_PER_CORE`], the budget's spacing where that is finer than it allows; the figures
+//! and half-stroke volumes choose σ by [`crate::field::drawn_core_radius`]); every constructor validates (finite origin, spacing > 0,
 //! at most [`MAX_GRID_POINTS`] points) and returns a [`ParamError`] naming the field otherwise.
 //!
 //! Units: positions and spacings \[m\].
@@ -35,7 +37,23 @@ pub enum GridResolution {
     /// The finest cubic spacing whose grid has at most this many points (≥ 2^d, d the number
     /// of axes with positive extent).
     MaxPoints(usize),
+    /// A spacing that resolves a vortex core of Gaussian radius `sigma` \[m\] (> 0):
+    /// h = σ/[`CELLS_PER_CORE`], unless that grid would have more than `max_points` points; then
+    /// the spacing of [`GridResolution::MaxPoints`]`(max_points)` (a cost bound, coarser than
+    /// σ/2: [`Grid::resolves`] says which one was taken).
+    Resolving {
+        /// Gaussian core radius σ \[m\] the grid must resolve.
+        sigma: f64,
+        /// Point budget (the cost bound).
+        max_points: usize,
+    },
 }
+
+/// Grid cells per Gaussian core radius σ that [`GridResolution::Resolving`] asks for: h ≤ σ/2.
+/// A Gaussian core e^(−ρ²/σ²) sampled at h = σ/2 has its iso-tube at a level ω ≥ e^(−1) of
+/// its peak (radius ≥ σ) at least 4 cells across, so marching cubes cannot miss or pinch it
+/// between grid points.
+pub const CELLS_PER_CORE: f64 = 2.0;
 
 impl Grid {
     /// A grid with the given origin \[m\], spacing \[m\] and point counts, validated.
@@ -110,6 +128,17 @@ impl Grid {
             GridResolution::Spacing(h) => {
                 ParamError::check_positive("grid.spacing", h)?;
                 h
+            }
+            GridResolution::Resolving { sigma, max_points } => {
+                ParamError::check_positive("grid.sigma", sigma)?;
+                let fine = sigma / CELLS_PER_CORE;
+                if count(fine).iter().product::<f64>() <= max_points as f64 {
+                    fine
+                } else {
+                    let coarse =
+                        Self::around(min, max, margin, GridResolution::MaxPoints(max_points))?;
+                    return Ok(coarse);
+                }
             }
             GridResolution::MaxPoints(n) => {
                 let positive: Vec<f64> = len.iter().copied().filter(|&l| l > 0.0).collect();
@@ -186,6 +215,12 @@ impl Grid {
         let ends = (0..n).flat_map(|i| [[s.ax[i], s.ay[i], s.az[i]], [s.bx[i], s.by[i], s.bz[i]]]);
         let (min, max) = bounding_box(ends)?;
         Self::around(min, max, margin, resolution)
+    }
+
+    /// True if the largest spacing is at most σ/[`CELLS_PER_CORE`]: the grid resolves a
+    /// Gaussian core of radius `sigma` \[m\].
+    pub fn resolves(&self, sigma: f64) -> bool {
+        self.spacing.iter().fold(0.0f64, |a, &h| a.max(h)) <= sigma / CELLS_PER_CORE * (1.0 + 1e-12)
     }
 
     /// Number of points.
@@ -348,5 +383,33 @@ mod tests {
         assert!(
             Grid::around_points(&Points::default(), 0.1, GridResolution::MaxPoints(100)).is_err()
         );
+    }
+
+    #[test]
+    fn resolving_grid_takes_sigma_over_two_within_the_budget() {
+        let (min, max) = ([0.0; 3], [0.1, 0.05, 0.05]);
+        let fine = GridResolution::Resolving {
+            sigma: 0.01,
+            max_points: 1_000_000,
+        };
+        let g = Grid::around(min, max, 0.0, fine).unwrap();
+        assert_eq!(g.spacing, [0.005; 3]);
+        assert!(g.resolves(0.01) && !g.resolves(0.009));
+        // Over budget: the budget's spacing, which does not resolve σ.
+        let tight = GridResolution::Resolving {
+            sigma: 0.001,
+            max_points: 10_000,
+        };
+        let g = Grid::around(min, max, 0.0, tight).unwrap();
+        assert!(g.len() <= 10_000 && !g.resolves(0.001));
+        assert_eq!(
+            g,
+            Grid::around(min, max, 0.0, GridResolution::MaxPoints(10_000)).unwrap()
+        );
+        let bad = GridResolution::Resolving {
+            sigma: 0.0,
+            max_points: 10_000,
+        };
+        assert!(Grid::around(min, max, 0.0, bad).is_err());
     }
 }
