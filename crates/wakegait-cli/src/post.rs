@@ -54,7 +54,7 @@ pub const GRID_POINTS: usize = 1_500_000;
 /// Point budget of the grid of each half-stroke's volumes ([`wakegait_core::metrics::half_stroke_volumes`]).
 pub const VOLUME_GRID_POINTS: usize = 400_000;
 
-/// Camera azimuth and elevation [deg] of the iso-surface figures: from the side and above,
+/// Camera azimuth and elevation \[deg\] of the iso-surface figures: from the side and above,
 /// the robot at the right and its wake trailing to the left (the seed's Fig. 4).
 pub const ISO_VIEW: (f64, f64) = (-120.0, 20.0);
 
