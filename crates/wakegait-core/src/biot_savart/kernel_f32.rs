@@ -244,7 +244,7 @@ impl Prepared32 {
                 // SAFETY: the path is only selected when the CPU supports NEON.
                 unsafe { accumulate_neon(self.model, &self.coef, p, acc) };
             }
-            _ => accumulate_generic::<Scalar16, LANES>(self.model, &self.coef, p, acc),
+            _ => accumulate_body::<Scalar16, LANES, F32OneDiv>(self.model, &self.coef, p, acc),
         }
     }
 }
@@ -358,7 +358,59 @@ impl<const N: usize> Body<f32, N> for F32 {
     }
 }
 
-/// The kernel body for the model of a prepared set (see [`accumulate_model`]).
+/// The f32 second and third stages of the paths without a reciprocal estimate (AVX2, NEON,
+/// scalar): as `kernel_f64::F64OneDiv`, two square roots and one division per interaction for
+/// the regularized models instead of [`F32`]'s five divider operations, with q1 = |r1|,
+/// q2 = |r2|:
+///
+/// m1 h(x)·dot = m1 · (1 − e^{−x})(d1 q2 − d2 q1) / max(x q1 q2, tiny)
+///
+/// (Vatistas: x q1 q2 → q1 q2 √(1 + x²)). The floor changes a value only where
+/// x q1 q2 < 10⁻³⁰ (ρ ≲ 10⁻¹³ r_c for targets within metres, far below the f32 resolution of
+/// the coordinates); m1 multiplies last so that no intermediate leaves the f32 range before
+/// the result does. The singular model keeps [`F32`]'s cancellation-free form.
+pub(super) struct F32OneDiv;
+
+impl<const N: usize> Body<f32, N> for F32OneDiv {
+    /// Regularized models: `d1` := d1 q2 − d2 q1 \[m³\], `n1sq` := q1 q2 \[m²\].
+    #[inline(always)]
+    fn dot<V: Lanes<f32, N>, const M: u8>(mut g: Geom<V>, c: &Consts<V>) -> Geom<V> {
+        if M == MODEL_NONE {
+            return <F32 as Body<f32, N>>::dot::<V, M>(g, c);
+        }
+        let q1 = g.n1sq.sqrt();
+        let q2 = g.n2sq.sqrt();
+        g.d1 = g.d1.mul_sub(q2, g.d2.mul(q1));
+        g.n1sq = q1.mul(q2);
+        g
+    }
+
+    #[inline(always)]
+    fn scale<V: Lanes<f32, N>, const M: u8>(g: &Geom<V>, c: &Consts<V>) -> V {
+        match M {
+            MODEL_NONE => <F32 as Body<f32, N>>::scale::<V, M>(g, c),
+            MODEL_LAMB_OSEEN => {
+                // As in F32: where every lane has x > X_FAST, 1 − e^{−x} is exactly 1.0.
+                let x = g.c2.mul_add(g.m2, c.tiny);
+                let den = x.mul(g.n1sq).max(c.tiny);
+                let num = if x.all_gt(c.xfast) {
+                    g.d1
+                } else {
+                    x.min(c.xmax).one_minus_exp_neg().mul(g.d1)
+                };
+                g.m1.mul(num.div(den))
+            }
+            _ => {
+                let x = g.c2.mul(g.m2).min(c.xcap);
+                let w = x.mul_add(x, c.one).sqrt();
+                g.m1.mul(g.d1.div(w.mul(g.n1sq).max(c.tiny)))
+            }
+        }
+    }
+}
+
+/// The kernel body for the model of a prepared set with the AVX-512 stages [`F32`] (see
+/// [`accumulate_model`]).
 #[inline(always)]
 pub(super) fn accumulate_generic<V: Lanes<f32, N>, const N: usize>(
     model: Model,
@@ -366,10 +418,21 @@ pub(super) fn accumulate_generic<V: Lanes<f32, N>, const N: usize>(
     p: &[[f32; N]; 3],
     acc: &mut [[f64; N]; 3],
 ) {
+    accumulate_body::<V, N, F32>(model, coef, p, acc);
+}
+
+/// The kernel body for the model of a prepared set with the stages `B`.
+#[inline(always)]
+pub(super) fn accumulate_body<V: Lanes<f32, N>, const N: usize, B: Body<f32, N>>(
+    model: Model,
+    coef: &[SegCoef],
+    p: &[[f32; N]; 3],
+    acc: &mut [[f64; N]; 3],
+) {
     match model {
-        Model::None => accumulate_model::<V, N, MODEL_NONE>(coef, p, acc),
-        Model::LambOseen => accumulate_model::<V, N, MODEL_LAMB_OSEEN>(coef, p, acc),
-        Model::Vatistas => accumulate_model::<V, N, MODEL_VATISTAS>(coef, p, acc),
+        Model::None => accumulate_model::<V, N, B, MODEL_NONE>(coef, p, acc),
+        Model::LambOseen => accumulate_model::<V, N, B, MODEL_LAMB_OSEEN>(coef, p, acc),
+        Model::Vatistas => accumulate_model::<V, N, B, MODEL_VATISTAS>(coef, p, acc),
     }
 }
 
@@ -386,7 +449,7 @@ fn accumulate_split<V: Lanes<f32, H>, const H: usize>(
         let ph: [[f32; H]; 3] = std::array::from_fn(|d| std::array::from_fn(|l| p[d][h * H + l]));
         let mut ah: [[f64; H]; 3] =
             std::array::from_fn(|d| std::array::from_fn(|l| acc[d][h * H + l]));
-        accumulate_generic::<V, H>(model, coef, &ph, &mut ah);
+        accumulate_body::<V, H, F32OneDiv>(model, coef, &ph, &mut ah);
         for d in 0..3 {
             acc[d][h * H..(h + 1) * H].copy_from_slice(&ah[d]);
         }
@@ -417,7 +480,7 @@ unsafe fn accumulate_neon(model: Model, coef: &[SegCoef], p: &TargetLanes, acc: 
 /// targets in f32 (the shared pipeline, segments in index order) and add the block sum to the
 /// f64 accumulators.
 #[inline(always)]
-fn accumulate_model<V: Lanes<f32, N>, const N: usize, const M: u8>(
+fn accumulate_model<V: Lanes<f32, N>, const N: usize, B: Body<f32, N>, const M: u8>(
     coef: &[SegCoef],
     p: &[[f32; N]; 3],
     acc: &mut [[f64; N]; 3],
@@ -434,7 +497,7 @@ fn accumulate_model<V: Lanes<f32, N>, const N: usize, const M: u8>(
     };
     for block in coef.chunks(BLOCK) {
         let mut u = [V::zero(); 3];
-        driver::pipeline::<f32, N, V, F32, M>(block.iter(), &pv, &k, &mut u);
+        driver::pipeline::<f32, N, V, B, M>(block.iter(), &pv, &k, &mut u);
         u[0].add_to_f64(&mut acc[0]);
         u[1].add_to_f64(&mut acc[1]);
         u[2].add_to_f64(&mut acc[2]);

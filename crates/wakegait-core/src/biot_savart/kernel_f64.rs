@@ -150,7 +150,9 @@ impl Prepared {
                 // SAFETY: the path is only selected when the CPU supports NEON.
                 unsafe { accumulate_neon(self.model, &self.coef, ranges, p, acc) };
             }
-            _ => accumulate_generic::<Scalar8, LANES>(self.model, &self.coef, ranges, p, acc),
+            _ => {
+                accumulate_body::<Scalar8, LANES, F64OneDiv>(self.model, &self.coef, ranges, p, acc)
+            }
         }
     }
 }
@@ -205,7 +207,59 @@ impl<const N: usize> Body<f64, N> for F64 {
     }
 }
 
-/// The kernel body for the model of a prepared set (see [`accumulate_model`]).
+/// The f64 second and third stages of the paths without a reciprocal estimate (AVX2, NEON,
+/// scalar), where every square root and division is a full-latency instruction on one
+/// divider: the regularized models take **two square roots and one division** per
+/// interaction instead of [`F64`]'s four (or five) divider operations. With q1 = |r1|,
+/// q2 = |r2| (the squares + tiny),
+///
+/// h(x)·dot = (1 − e^{−x})/x · (d1/q1 − d2/q2) = (1 − e^{−x}) (d1 q2 − d2 q1) / (x q1 q2)
+///
+/// (Vatistas: x q1 q2 → q1 q2 √(|r1×r2|⁴ + m2)). The denominator is floored at tiny, which
+/// changes a value only where x q1 q2 < 10⁻³⁰⁰, i.e. |r1×r2| ≲ 10⁻¹⁵⁰ m² (the interaction is
+/// 0 there to the last bit of any result). The singular model keeps [`F64`]'s form (its on-line
+/// threshold and 1/|r1×r2|² have no such floor). Measured on the AVX2 Zen 3: see README.
+pub(crate) struct F64OneDiv;
+
+impl<const N: usize> Body<f64, N> for F64OneDiv {
+    /// Regularized models: `d1` := d1 q2 − d2 q1 \[m³\], `n1sq` := q1 q2 \[m²\].
+    #[inline(always)]
+    fn dot<V: Lanes<f64, N>, const M: u8>(mut g: Geom<V>, k: &Consts<V>) -> Geom<V> {
+        if M == MODEL_NONE {
+            return <F64 as Body<f64, N>>::dot::<V, M>(g, k);
+        }
+        let q1 = g.n1sq.sqrt();
+        let q2 = g.n2sq.sqrt();
+        g.d1 = g.d1.mul_sub(q2, g.d2.mul(q1));
+        g.n1sq = q1.mul(q2);
+        g
+    }
+
+    #[inline(always)]
+    fn scale<V: Lanes<f64, N>, const M: u8>(g: &Geom<V>, k: &Consts<V>) -> V {
+        match M {
+            MODEL_NONE => <F64 as Body<f64, N>>::scale::<V, M>(g, k),
+            MODEL_LAMB_OSEEN => {
+                // As in F64: where every lane has x > X_FAST, 1 − e^{−x} is exactly 1.0.
+                let x = g.c2.mul(g.m2).max(k.tiny);
+                let den = x.mul(g.n1sq).max(k.tiny);
+                let num = if x.all_gt(k.xfast) {
+                    g.d1
+                } else {
+                    x.min(k.xmax).one_minus_exp_neg().mul(g.d1)
+                };
+                g.m1.mul(num.div(den))
+            }
+            _ => {
+                let w = g.c2.mul_add(g.c2, g.m2).max(k.tiny).sqrt();
+                g.m1.mul(g.d1.div(w.mul(g.n1sq).max(k.tiny)))
+            }
+        }
+    }
+}
+
+/// The kernel body for the model of a prepared set with the AVX-512 stages [`F64`] (see
+/// [`accumulate_model`]).
 #[inline(always)]
 pub(super) fn accumulate_generic<V: Lanes<f64, N>, const N: usize>(
     model: Model,
@@ -214,17 +268,29 @@ pub(super) fn accumulate_generic<V: Lanes<f64, N>, const N: usize>(
     p: &[[f64; N]; 3],
     acc: &mut [[f64; N]; 3],
 ) {
+    accumulate_body::<V, N, F64>(model, coef, ranges, p, acc);
+}
+
+/// The kernel body for the model of a prepared set with the stages `B`.
+#[inline(always)]
+pub(super) fn accumulate_body<V: Lanes<f64, N>, const N: usize, B: Body<f64, N>>(
+    model: Model,
+    coef: &[SegCoef],
+    ranges: &[std::ops::Range<usize>],
+    p: &[[f64; N]; 3],
+    acc: &mut [[f64; N]; 3],
+) {
     match model {
-        Model::None => accumulate_model::<V, N, MODEL_NONE>(coef, ranges, p, acc),
-        Model::LambOseen => accumulate_model::<V, N, MODEL_LAMB_OSEEN>(coef, ranges, p, acc),
-        Model::Vatistas => accumulate_model::<V, N, MODEL_VATISTAS>(coef, ranges, p, acc),
+        Model::None => accumulate_model::<V, N, B, MODEL_NONE>(coef, ranges, p, acc),
+        Model::LambOseen => accumulate_model::<V, N, B, MODEL_LAMB_OSEEN>(coef, ranges, p, acc),
+        Model::Vatistas => accumulate_model::<V, N, B, MODEL_VATISTAS>(coef, ranges, p, acc),
     }
 }
 
 /// Adds to `acc` the velocity at the targets `p` of every segment of every range, in order,
 /// accumulated in the vector registers from `acc`'s values.
 #[inline(always)]
-fn accumulate_model<V: Lanes<f64, N>, const N: usize, const M: u8>(
+fn accumulate_model<V: Lanes<f64, N>, const N: usize, B: Body<f64, N>, const M: u8>(
     coef: &[SegCoef],
     ranges: &[std::ops::Range<usize>],
     p: &[[f64; N]; 3],
@@ -242,7 +308,7 @@ fn accumulate_model<V: Lanes<f64, N>, const N: usize, const M: u8>(
         xcap: V::splat(f64::MAX),
     };
     let segs = ranges.iter().flat_map(|r| coef[r.clone()].iter());
-    driver::pipeline::<f64, N, V, F64, M>(segs, &pv, &k, &mut u);
+    driver::pipeline::<f64, N, V, B, M>(segs, &pv, &k, &mut u);
     u[0].store(&mut acc[0]);
     u[1].store(&mut acc[1]);
     u[2].store(&mut acc[2]);
@@ -262,7 +328,7 @@ fn accumulate_split<V: Lanes<f64, H>, const H: usize>(
         let part = |a: &[f64; LANES]| -> [f64; H] { std::array::from_fn(|l| a[h * H + l]) };
         let ph = [part(&p[0]), part(&p[1]), part(&p[2])];
         let mut ah = [part(&acc[0]), part(&acc[1]), part(&acc[2])];
-        accumulate_generic::<V, H>(model, coef, ranges, &ph, &mut ah);
+        accumulate_body::<V, H, F64OneDiv>(model, coef, ranges, &ph, &mut ah);
         for d in 0..3 {
             acc[d][h * H..(h + 1) * H].copy_from_slice(&ah[d]);
         }
@@ -364,7 +430,7 @@ mod tests {
                 let mut fast = [[0.0; LANES]; 3];
                 prep.accumulate(&ranges, &p, &mut fast);
                 let mut slow = [[0.0; LANES]; 3];
-                accumulate_generic::<Scalar8, LANES>(
+                accumulate_body::<Scalar8, LANES, F64OneDiv>(
                     prep.model, &prep.coef, &ranges, &p, &mut slow,
                 );
                 for l in 0..LANES {
@@ -413,12 +479,13 @@ mod pins {
             }
             got.push(h);
         }
-        // Pins (pre-refactor output), in the order of the models above.
+        // Pins in the order of the models above: the singular model's is the pre-refactor
+        // output; the regularized ones are those of the one-division stages (issue 17).
         let pins: [u64; 4] = [
             0x7927_991d_b190_577f,
-            0x2e23_2b2b_c1e5_aebc,
-            0x5196_719e_6265_6fe5,
-            0xb10c_374f_b1c1_145d,
+            0xbbe0_8623_bfaf_f24e,
+            0xfeed_4991_0a6b_5c78,
+            0x993b_a98d_5395_6927,
         ];
         assert_eq!(got, pins, "f64 scalar fallback output bits changed");
     }

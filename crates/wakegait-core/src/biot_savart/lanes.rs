@@ -10,22 +10,33 @@
 //! multiply-adds, exact 1/√x and 1/x, and the standard library's `exp_m1`, so it agrees with
 //! the vector path to a few ulp per interaction (not bitwise).
 
-use std::ops::{Add, Mul, Sub};
+use std::ops::{Add, Div, Mul, Sub};
 
 /// A floating-point element type of the kernels (f64 or f32).
 pub(crate) trait Real:
-    Copy + PartialOrd + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self>
+    Copy
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
 {
     /// 0.
     const ZERO: Self;
     /// 1.
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the AVX-512 Cody–Waite exp
     const ONE: Self;
+    /// √self, correctly rounded.
+    fn sqrt(self) -> Self;
     /// 1/√self (correctly rounded square root, then one division).
     fn rsqrt(self) -> Self;
     /// 1/self.
     fn recip(self) -> Self;
-    /// 1 − e^{−self}, via `exp_m1`.
+    /// Above this, 1 − e^{−x} via `exp_m1` is exactly 1.0 (the kernels' X_FAST: 40 in f64,
+    /// 18 in f32; checked by the unit tests below).
+    const ONE_MINUS_EXP_IS_ONE: Self;
+    /// 1 − e^{−self}, via `exp_m1` (exactly 1.0 above [`Real::ONE_MINUS_EXP_IS_ONE`], without
+    /// the call).
     fn one_minus_exp_neg(self) -> Self;
     /// IEEE max (NaN-ignoring, as `f64::max`).
     fn max(self, b: Self) -> Self;
@@ -36,13 +47,18 @@ pub(crate) trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ty) => {
+    ($t:ty, $one_above:expr) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
+            const ONE_MINUS_EXP_IS_ONE: Self = $one_above;
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                <$t>::sqrt(self)
+            }
             #[inline(always)]
             fn rsqrt(self) -> Self {
-                1.0 / self.sqrt()
+                1.0 / <$t>::sqrt(self)
             }
             #[inline(always)]
             fn recip(self) -> Self {
@@ -50,7 +66,14 @@ macro_rules! impl_real {
             }
             #[inline(always)]
             fn one_minus_exp_neg(self) -> Self {
-                -(-self).exp_m1()
+                // The same bits as the call (tests below), a branch instead of a libm call per
+                // lane outside the core (the scalar path skips the exponential per lane, the
+                // vector paths per vector).
+                if self > Self::ONE_MINUS_EXP_IS_ONE {
+                    1.0
+                } else {
+                    -(-self).exp_m1()
+                }
             }
             #[inline(always)]
             fn max(self, b: Self) -> Self {
@@ -67,8 +90,8 @@ macro_rules! impl_real {
         }
     };
 }
-impl_real!(f64);
-impl_real!(f32);
+impl_real!(f64, super::X_FAST);
+impl_real!(f32, super::kernel_f32::X_FAST);
 
 /// The operations the kernel body needs on a vector of `N` elements of `T`.
 pub(crate) trait Lanes<T: Real, const N: usize>: Copy {
@@ -102,6 +125,18 @@ pub(crate) trait Lanes<T: Real, const N: usize>: Copy {
     fn max(self, b: Self) -> Self;
     /// Lane-wise min.
     fn min(self, b: Self) -> Self;
+    /// √self for self ≥ 0 (correctly rounded on the pulp and scalar paths; the default, used
+    /// by no path, is self·rsqrt(self)).
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.mul(self.rsqrt())
+    }
+    /// self / b (correctly rounded on the pulp and scalar paths; the default, used by no path,
+    /// is self·recip(b)).
+    #[inline(always)]
+    fn div(self, b: Self) -> Self {
+        self.mul(b.recip())
+    }
     /// 1/√self for self > 0 normal.
     fn rsqrt(self) -> Self;
     /// 1/self for self > 0 normal.
@@ -181,6 +216,14 @@ impl<T: Real, const N: usize> Lanes<T, N> for Scalar<T, N> {
     #[inline(always)]
     fn min(self, b: Self) -> Self {
         self.map2(b, T::min)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(T::sqrt)
+    }
+    #[inline(always)]
+    fn div(self, b: Self) -> Self {
+        self.map2(b, |x, y| x / y)
     }
     #[inline(always)]
     fn rsqrt(self) -> Self {
@@ -361,3 +404,25 @@ macro_rules! avx512_simple_ops {
 }
 #[cfg(target_arch = "x86_64")]
 pub(crate) use avx512_simple_ops;
+
+#[cfg(test)]
+mod tests {
+    use super::Real;
+
+    /// The per-lane shortcut of the scalar path changes no bit: `exp_m1` gives exactly −1
+    /// above the threshold (every f32 in (18, 20], the clamp X_MAX; f64 on a fine grid of
+    /// (40, 50] and its ends).
+    #[test]
+    fn one_minus_exp_is_exactly_one_above_the_threshold() {
+        let mut x = f32::ONE_MINUS_EXP_IS_ONE.next_up();
+        while x <= 20.0 {
+            assert_eq!(-(-x).exp_m1(), 1.0, "f32 {x}");
+            x = x.next_up();
+        }
+        let t = f64::ONE_MINUS_EXP_IS_ONE;
+        for i in 0..=100_000 {
+            let x = (t + 10.0 * f64::from(i) / 1e5).max(t.next_up());
+            assert_eq!(-(-x).exp_m1(), 1.0, "f64 {x}");
+        }
+    }
+}

@@ -117,6 +117,14 @@ macro_rules! pulp_simple_ops {
             $w(tok::<S>().$min(self.0, b.0))
         }
         #[inline(always)]
+        fn sqrt(self) -> Self {
+            $w(tok::<S>().$sqrt(self.0))
+        }
+        #[inline(always)]
+        fn div(self, b: Self) -> Self {
+            $w(tok::<S>().$div(self.0, b.0))
+        }
+        #[inline(always)]
         fn rsqrt(self) -> Self {
             let s = tok::<S>();
             $w(s.$div(s.$splat(1.0), s.$sqrt(self.0)))
