@@ -128,6 +128,7 @@ use super::lanes::{Lanes, Scalar};
 use super::pulp_lanes::P32;
 use super::{CoreModel, FOUR_PI, Points, Segments};
 use crate::simd::SimdPath;
+use std::ops::Range;
 
 /// Segments per f32 partial sum; each block sum is added to the target's f64 accumulator.
 const BLOCK: usize = 64;
@@ -144,9 +145,6 @@ pub(super) type AccLanes = [[f64; LANES]; 3];
 /// Per-segment constants in the order the kernel reads them (36 bytes each):
 /// A \[m\] (local frame), r0 = B − A \[m\], ℓ² \[m²\], m1, k (see [`Prepared32::new`]).
 pub(super) type SegCoef = [f32; 9];
-
-/// The portable f32 lanes.
-type Scalar16 = Scalar<f32, LANES>;
 
 /// Added to squared lengths \[m²\] and to x so that 1/√ and 1/x stay finite at exact zeros; it
 /// changes a value only below ≈ 2e-23, where the result does not depend on it.
@@ -234,17 +232,11 @@ impl Prepared32 {
                 // SAFETY: the path is only selected when the CPU supports AVX-512F.
                 unsafe { super::avx512_f32::accumulate(self.model, &self.coef, p, acc) };
             }
-            #[cfg(target_arch = "x86_64")]
-            SimdPath::Avx2 => {
-                // SAFETY: the path is only selected when the CPU supports AVX2 and FMA.
-                unsafe { accumulate_v3(self.model, &self.coef, p, acc) };
+            path => {
+                let all = 0..self.coef.len();
+                let r = std::slice::from_ref(&all);
+                accumulate_pulp::<LANES>(path, self.model, &self.coef, r, p, acc);
             }
-            #[cfg(target_arch = "aarch64")]
-            SimdPath::Neon => {
-                // SAFETY: the path is only selected when the CPU supports NEON.
-                unsafe { accumulate_neon(self.model, &self.coef, p, acc) };
-            }
-            _ => accumulate_body::<Scalar16, LANES, F32OneDiv>(self.model, &self.coef, p, acc),
         }
     }
 }
@@ -418,7 +410,7 @@ pub(super) fn accumulate_generic<V: Lanes<f32, N>, const N: usize>(
     p: &[[f32; N]; 3],
     acc: &mut [[f64; N]; 3],
 ) {
-    accumulate_body::<V, N, F32>(model, coef, p, acc);
+    accumulate_body::<V, N, F32>(model, coef, std::slice::from_ref(&(0..coef.len())), p, acc);
 }
 
 /// The kernel body for the model of a prepared set with the stages `B`.
@@ -426,30 +418,32 @@ pub(super) fn accumulate_generic<V: Lanes<f32, N>, const N: usize>(
 pub(super) fn accumulate_body<V: Lanes<f32, N>, const N: usize, B: Body<f32, N>>(
     model: Model,
     coef: &[SegCoef],
+    ranges: &[Range<usize>],
     p: &[[f32; N]; 3],
     acc: &mut [[f64; N]; 3],
 ) {
     match model {
-        Model::None => accumulate_model::<V, N, B, MODEL_NONE>(coef, p, acc),
-        Model::LambOseen => accumulate_model::<V, N, B, MODEL_LAMB_OSEEN>(coef, p, acc),
-        Model::Vatistas => accumulate_model::<V, N, B, MODEL_VATISTAS>(coef, p, acc),
+        Model::None => accumulate_model::<V, N, B, MODEL_NONE>(coef, ranges, p, acc),
+        Model::LambOseen => accumulate_model::<V, N, B, MODEL_LAMB_OSEEN>(coef, ranges, p, acc),
+        Model::Vatistas => accumulate_model::<V, N, B, MODEL_VATISTAS>(coef, ranges, p, acc),
     }
 }
 
 /// Splits the 16 target lanes into vectors of `H` lanes and runs the kernel body on each with
 /// the lanes `V` (the same segments and blocks, in order, for every part).
 #[inline(always)]
-fn accumulate_split<V: Lanes<f32, H>, const H: usize>(
+fn accumulate_split<V: Lanes<f32, H>, const H: usize, const L: usize>(
     model: Model,
     coef: &[SegCoef],
-    p: &TargetLanes,
-    acc: &mut AccLanes,
+    ranges: &[Range<usize>],
+    p: &[[f32; L]; 3],
+    acc: &mut [[f64; L]; 3],
 ) {
-    for h in 0..LANES / H {
+    for h in 0..L / H {
         let ph: [[f32; H]; 3] = std::array::from_fn(|d| std::array::from_fn(|l| p[d][h * H + l]));
         let mut ah: [[f64; H]; 3] =
             std::array::from_fn(|d| std::array::from_fn(|l| acc[d][h * H + l]));
-        accumulate_body::<V, H, F32OneDiv>(model, coef, &ph, &mut ah);
+        accumulate_body::<V, H, F32OneDiv>(model, coef, ranges, &ph, &mut ah);
         for d in 0..3 {
             acc[d][h * H..(h + 1) * H].copy_from_slice(&ah[d]);
         }
@@ -462,8 +456,14 @@ fn accumulate_split<V: Lanes<f32, H>, const H: usize>(
 /// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn accumulate_v3(model: Model, coef: &[SegCoef], p: &TargetLanes, acc: &mut AccLanes) {
-    accumulate_split::<P32<pulp::x86::V3>, 8>(model, coef, p, acc);
+unsafe fn accumulate_v3<const L: usize>(
+    model: Model,
+    coef: &[SegCoef],
+    ranges: &[Range<usize>],
+    p: &[[f32; L]; 3],
+    acc: &mut [[f64; L]; 3],
+) {
+    accumulate_split::<P32<pulp::x86::V3>, 8, L>(model, coef, ranges, p, acc);
 }
 
 /// The f32 kernel body on NEON (pulp's `Neon`, 4 lanes).
@@ -472,8 +472,41 @@ unsafe fn accumulate_v3(model: Model, coef: &[SegCoef], p: &TargetLanes, acc: &m
 /// The CPU must support NEON.
 #[cfg(target_arch = "aarch64")]
 #[target_feature(enable = "neon")]
-unsafe fn accumulate_neon(model: Model, coef: &[SegCoef], p: &TargetLanes, acc: &mut AccLanes) {
-    accumulate_split::<P32<pulp::aarch64::Neon>, 4>(model, coef, p, acc);
+unsafe fn accumulate_neon<const L: usize>(
+    model: Model,
+    coef: &[SegCoef],
+    ranges: &[Range<usize>],
+    p: &[[f32; L]; 3],
+    acc: &mut [[f64; L]; 3],
+) {
+    accumulate_split::<P32<pulp::aarch64::Neon>, 4, L>(model, coef, ranges, p, acc);
+}
+
+/// The f32 kernel on the pulp and scalar paths (not AVX-512, which has its own entries) at
+/// `L` targets (16 for the direct sum, 8 for the treecode's near field, a multiple of the
+/// path's lanes): adds to `acc` the velocity at `p` (local frame) of the segments in each
+/// range of `ranges`, ranges in order, each in blocks of [`BLOCK`].
+pub(super) fn accumulate_pulp<const L: usize>(
+    path: SimdPath,
+    model: Model,
+    coef: &[SegCoef],
+    ranges: &[Range<usize>],
+    p: &[[f32; L]; 3],
+    acc: &mut [[f64; L]; 3],
+) {
+    match path {
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx2 => {
+            // SAFETY: the path is only selected when the CPU supports AVX2 and FMA.
+            unsafe { accumulate_v3::<L>(model, coef, ranges, p, acc) };
+        }
+        #[cfg(target_arch = "aarch64")]
+        SimdPath::Neon => {
+            // SAFETY: the path is only selected when the CPU supports NEON.
+            unsafe { accumulate_neon::<L>(model, coef, ranges, p, acc) };
+        }
+        _ => accumulate_body::<Scalar<f32, L>, L, F32OneDiv>(model, coef, ranges, p, acc),
+    }
 }
 
 /// For every block of [`BLOCK`] segments, in order, sum their velocities at the [`LANES`]
@@ -482,6 +515,7 @@ unsafe fn accumulate_neon(model: Model, coef: &[SegCoef], p: &TargetLanes, acc: 
 #[inline(always)]
 fn accumulate_model<V: Lanes<f32, N>, const N: usize, B: Body<f32, N>, const M: u8>(
     coef: &[SegCoef],
+    ranges: &[Range<usize>],
     p: &[[f32; N]; 3],
     acc: &mut [[f64; N]; 3],
 ) {
@@ -495,7 +529,7 @@ fn accumulate_model<V: Lanes<f32, N>, const N: usize, B: Body<f32, N>, const M: 
         xfast: V::splat(X_FAST),
         xcap: V::splat(X_CAP),
     };
-    for block in coef.chunks(BLOCK) {
+    for block in ranges.iter().flat_map(|r| coef[r.clone()].chunks(BLOCK)) {
         let mut u = [V::zero(); 3];
         driver::pipeline::<f32, N, V, B, M>(block.iter(), &pv, &k, &mut u);
         u[0].add_to_f64(&mut acc[0]);

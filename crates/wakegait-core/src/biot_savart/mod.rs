@@ -153,6 +153,7 @@ pub fn segment_velocity(
 /// True if the AVX-512 kernels run: the CPU has AVX-512F and `WAKEGAIT_SIMD` does not force
 /// another path ([`crate::simd::simd_path`]).
 #[cfg(target_arch = "x86_64")]
+#[cfg_attr(not(test), allow(dead_code))] // the AVX-512 modules' tests
 pub(crate) fn has_avx512() -> bool {
     crate::simd::simd_path() == crate::simd::SimdPath::Avx512
 }

@@ -17,13 +17,14 @@
 //! = the centre of the segments' bounding box). Cost: ≈ 47 AVX-512 instructions per 16
 //! interactions outside the core (Lamb–Oseen) against ≈ 55 per 8 for the f64 kernel.
 //!
-//! Only built with AVX-512 (run-time detection): [`PairedF32::from_order`] returns `None`
-//! elsewhere and the caller keeps the f64 kernel.
+//! Other paths (AVX2, NEON, scalar) need no pairing: 8 targets are one AVX2 f32 vector (two
+//! NEON vectors, or 8 scalar lanes), so [`PairedF32`] holds the plain `kernel_f32` constants
+//! in the caller's order and runs `kernel_f32`'s pulp/scalar body on each range, in blocks of
+//! 64 segments per range (issue 17: the near field was f64 there, and the treecode on AVX2 spent
+//! ≈ 90 % of its time in it).
 //!
 //! Units: positions \[m\], circulation [m²/s], velocity \[m/s\].
 
-#[cfg_attr(not(target_arch = "x86_64"), allow(unused_imports))]
-// F64_LANES: the AVX-512 module and tests
 use super::driver::{F64_LANES, TargetLanes64};
 use super::{CoreModel, Segments};
 use std::ops::Range;
@@ -32,53 +33,59 @@ use std::ops::Range;
 /// second (see `kernel_f32` for the nine constants).
 type PairCoef = [[f32; 2]; 9];
 
-/// Segments prepared for the paired f32 near-field kernel, in a caller-given order.
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // read only by the AVX-512 kernel
+/// Segments prepared for the f32 near-field kernel, in a caller-given order.
 pub(crate) struct PairedF32 {
     model: super::driver::Model,
     /// Local origin O \[m\] of the f32 coordinates.
     origin: [f64; 3],
-    /// `even[q]` = segments (2q, 2q + 1); `odd[q]` = (2q + 1, 2q + 2) (a missing second
-    /// segment past the end is all zeros).
+    /// The path the constants were laid out for.
+    path: crate::simd::SimdPath,
+    /// AVX-512: `even[q]` = segments (2q, 2q + 1); `odd[q]` = (2q + 1, 2q + 2) (a missing
+    /// second segment past the end is all zeros). Empty on other paths.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // read by the AVX-512 kernel
     even: Vec<PairCoef>,
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     odd: Vec<PairCoef>,
+    /// Other paths: the `kernel_f32` constants in order. Empty on AVX-512.
+    plain: Vec<super::kernel_f32::SegCoef>,
 }
 
 impl PairedF32 {
     /// The segments in the order `order` (indices into `segments`, e.g. the treecode's leaf
-    /// order); `None` without AVX-512.
+    /// order), laid out for the process's path.
     pub(crate) fn from_order(
         segments: &Segments,
         core: CoreModel,
         order: &[usize],
         parallel: bool,
-    ) -> Option<Self> {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if super::has_avx512() {
-                let p = super::kernel_f32::Prepared32::from_order(
-                    segments,
-                    core,
-                    Some(order),
-                    parallel,
-                );
-                let c = &p.coef;
-                let pair = |i: usize| -> PairCoef {
-                    let second = c.get(i + 1).copied().unwrap_or([0.0; 9]);
-                    std::array::from_fn(|k| [c[i][k], second[k]])
-                };
-                let even = (0..c.len()).step_by(2).map(pair).collect();
-                let odd = (1..c.len()).step_by(2).map(pair).collect();
-                return Some(Self {
-                    model: p.model,
-                    origin: p.origin,
-                    even,
-                    odd,
-                });
-            }
+    ) -> Self {
+        let p = super::kernel_f32::Prepared32::from_order(segments, core, Some(order), parallel);
+        let path = crate::simd::simd_path();
+        if path == crate::simd::SimdPath::Avx512 {
+            let c = &p.coef;
+            let pair = |i: usize| -> PairCoef {
+                let second = c.get(i + 1).copied().unwrap_or([0.0; 9]);
+                std::array::from_fn(|k| [c[i][k], second[k]])
+            };
+            let even = (0..c.len()).step_by(2).map(pair).collect();
+            let odd = (1..c.len()).step_by(2).map(pair).collect();
+            return Self {
+                model: p.model,
+                origin: p.origin,
+                path,
+                even,
+                odd,
+                plain: Vec::new(),
+            };
         }
-        let _ = (segments, core, order, parallel);
-        None
+        Self {
+            model: p.model,
+            origin: p.origin,
+            path,
+            even: Vec::new(),
+            odd: Vec::new(),
+            plain: p.coef,
+        }
     }
 
     /// Adds to `acc` the velocity at the targets `p` (world frame) of the segments in each
@@ -90,15 +97,27 @@ impl PairedF32 {
         acc: &mut TargetLanes64,
     ) {
         #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: `self` exists only if AVX-512F was detected (see `from_order`).
+        if self.path == crate::simd::SimdPath::Avx512 {
+            // SAFETY: the AVX-512 layout is only built when AVX-512F was detected (see
+            // `from_order`).
             unsafe { avx512::accumulate(self, ranges, p, acc) };
+            return;
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            let _ = (ranges, p, acc);
-            unreachable!("PairedF32 is only built with AVX-512");
+        let mut p8 = [[0.0f32; F64_LANES]; 3];
+        for l in 0..F64_LANES {
+            let q = super::kernel_f32::to_local([p[0][l], p[1][l], p[2][l]], self.origin);
+            for e in 0..3 {
+                p8[e][l] = q[e];
+            }
         }
+        super::kernel_f32::accumulate_pulp::<F64_LANES>(
+            self.path,
+            self.model,
+            &self.plain,
+            ranges,
+            &p8,
+            acc,
+        );
     }
 }
 
@@ -275,9 +294,7 @@ mod tests {
             (CoreModel::Vatistas { radius: 0.01 }, 2e-5),
             (CoreModel::None, 1e-4),
         ] {
-            let Some(p32) = PairedF32::from_order(&segs, core, &order, false) else {
-                return;
-            };
+            let p32 = PairedF32::from_order(&segs, core, &order, false);
             let p64 = Prepared::from_order(&segs, core, Some(&order), false);
             let (mut err, mut umax): (f64, f64) = (0.0, 0.0);
             for c in 0..pts.len() / F64_LANES {

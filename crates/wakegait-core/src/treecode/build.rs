@@ -245,7 +245,7 @@ impl Tree {
         };
         let prep = Prepared::from_order(segments, core, Some(&order), true);
         let prep32 = if params.tolerance >= F32_NEAR_MIN_TOLERANCE && !matches!(reg, Reg::None) {
-            PairedF32::from_order(segments, core, &order, true)
+            Some(PairedF32::from_order(segments, core, &order, true))
         } else {
             None
         };
