@@ -113,6 +113,9 @@ pub(crate) struct Consts<V> {
 
 /// The precision- and model-specific second and third stages.
 pub(crate) trait Body<T: Real, const N: usize> {
+    /// Software-pipelined over three segments ([`pipeline`]), or one segment at a time,
+    /// leaving the overlap to the out-of-order core (fewer live registers: the 16 of AVX2).
+    const PIPELINED: bool = true;
     /// Second stage: the square roots (`d1` := dot, or the precision's documented variant).
     fn dot<V: Lanes<T, N>, const M: u8>(g: Geom<V>, c: &Consts<V>) -> Geom<V>;
     /// Third stage's scale s, so that u += s · (r1 × r2).
@@ -191,6 +194,13 @@ pub(crate) fn pipeline<'a, T, const N: usize, V, B, const M: u8>(
     B: Body<T, N>,
 {
     // Written without closures or Option combinators (see the module docs on inlining).
+    if !B::PIPELINED {
+        for s in segs {
+            let g = B::dot::<V, M>(stage_geom(s, pv, k.tiny), k);
+            stage_accumulate::<T, N, V, B, M>(&g, k, u);
+        }
+        return;
+    }
     if let Some(s0) = segs.next() {
         let g0 = stage_geom(s0, pv, k.tiny);
         if let Some(s1) = segs.next() {

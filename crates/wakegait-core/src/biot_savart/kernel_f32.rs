@@ -364,6 +364,10 @@ impl<const N: usize> Body<f32, N> for F32 {
 pub(super) struct F32OneDiv;
 
 impl<const N: usize> Body<f32, N> for F32OneDiv {
+    /// One segment at a time: on the AVX2 Zen 3 as fast as the three-stage pipeline or
+    /// faster (fewer spills of the 16 registers; design evaluation 2.62-2.77 s against
+    /// 2.86-2.88 s CPU, 1 thread, loaded).
+    const PIPELINED: bool = false;
     /// Regularized models: `d1` := d1 q2 − d2 q1 \[m³\], `n1sq` := q1 q2 \[m²\].
     #[inline(always)]
     fn dot<V: Lanes<f32, N>, const M: u8>(mut g: Geom<V>, c: &Consts<V>) -> Geom<V> {

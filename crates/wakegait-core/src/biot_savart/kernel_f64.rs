@@ -222,6 +222,10 @@ impl<const N: usize> Body<f64, N> for F64 {
 pub(crate) struct F64OneDiv;
 
 impl<const N: usize> Body<f64, N> for F64OneDiv {
+    /// One segment at a time: on the AVX2 Zen 3 as fast as the three-stage pipeline or
+    /// faster (fewer spills of the 16 registers; design evaluation 2.62-2.77 s against
+    /// 2.86-2.88 s CPU, 1 thread, loaded).
+    const PIPELINED: bool = false;
     /// Regularized models: `d1` := d1 q2 − d2 q1 \[m³\], `n1sq` := q1 q2 \[m²\].
     #[inline(always)]
     fn dot<V: Lanes<f64, N>, const M: u8>(mut g: Geom<V>, k: &Consts<V>) -> Geom<V> {
