@@ -49,7 +49,7 @@ pub const VTK_ZERO_OMEGA: f64 = 1.0;
 
 /// Point budget of the figures' vorticity grid per snapshot: the cost bound of
 /// [`GridResolution::Resolving`] (README, "Iso-surfaces behind the robot": its cost and output size).
-pub const GRID_POINTS: usize = 1_500_000;
+pub const GRID_POINTS: usize = 400_000;
 
 /// Point budget of the grid of each half-stroke's volumes ([`wakegait_core::metrics::half_stroke_volumes`]).
 pub const VOLUME_GRID_POINTS: usize = 400_000;
