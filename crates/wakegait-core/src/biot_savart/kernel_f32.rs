@@ -407,6 +407,9 @@ impl<const N: usize> Body<f32, N> for F32OneDiv {
 
 /// The kernel body for the model of a prepared set with the AVX-512 stages [`F32`] (see
 /// [`accumulate_model`]).
+/// Only the AVX-512 kernels (x86_64) use these stages: AVX2, NEON and scalar take the
+/// one-division body.
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(super) fn accumulate_generic<V: Lanes<f32, N>, const N: usize>(
     model: Model,

@@ -264,6 +264,9 @@ impl<const N: usize> Body<f64, N> for F64OneDiv {
 
 /// The kernel body for the model of a prepared set with the AVX-512 stages [`F64`] (see
 /// [`accumulate_model`]).
+/// Only the AVX-512 kernels (x86_64) use these stages: AVX2, NEON and scalar take the
+/// one-division body.
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(super) fn accumulate_generic<V: Lanes<f64, N>, const N: usize>(
     model: Model,
