@@ -242,24 +242,29 @@ pub fn simulate(
 /// (`Plant::step`, `run`) asks it for the body's path over the step; a prescribed body has
 /// none to predict or correct (the wing's inputs are exact at any time).
 pub(crate) trait BodyMotion: Clone {
-    /// The body's predicted states at t0 + Δt/2 and t1 = t0 + Δt, or `None` if prescribed.
+    /// The body's predicted states at t0 + Δt/2 and t1 = t0 + Δt, or `None` if prescribed
+    /// (the default).
     fn predict(
         &mut self,
-        kin: &Kinematics,
-        t0: f64,
-        dt: f64,
-    ) -> Result<Option<[BodyState; 2]>, SimError>;
+        _kin: &Kinematics,
+        _t0: f64,
+        _dt: f64,
+    ) -> Result<Option<[BodyState; 2]>, SimError> {
+        Ok(None)
+    }
     /// The body at t1 corrected with the loads (force, moment about the body origin) at t1
-    /// of the predicted path, or `None` if prescribed.
+    /// of the predicted path, or `None` if prescribed (the default).
     fn correct(
         &mut self,
-        kin: &Kinematics,
-        t0: f64,
-        dt: f64,
-        load: (V3, V3),
-    ) -> Result<Option<BodyState>, SimError>;
-    /// The step's final loads at t1 (the next predictor's).
-    fn accept(&mut self, load: (V3, V3));
+        _kin: &Kinematics,
+        _t0: f64,
+        _dt: f64,
+        _load: (V3, V3),
+    ) -> Result<Option<BodyState>, SimError> {
+        Ok(None)
+    }
+    /// The step's final loads at t1 (the next predictor's); a prescribed body ignores them.
+    fn accept(&mut self, _load: (V3, V3)) {}
     /// The wing at time `tau` near the body's current state (at time `t`): exact for a
     /// prescribed body; for a free body the state extrapolated at its own rates (for the
     /// added-mass difference quotient and the initial state, `tau` = `t`).
@@ -275,11 +280,15 @@ pub(crate) trait BodyMotion: Clone {
     /// uniform flight at U for a prescribed body, the body's rigid motion for a free one
     /// ([`StepRecord::aero_power`]).
     fn reference(&self, kin: &Kinematics) -> (V3, V3);
-    /// The body's current state, or `None` if prescribed.
-    fn state(&self) -> Option<BodyState>;
-    /// The corrected body at t0 + Δt/2 and t1 of the last step (`None` if prescribed): the
-    /// wing's path for the wake's stage times ([`crate::wake_step`]).
-    fn step_path(&self) -> Option<[BodyState; 2]>;
+    /// The body's current state, or `None` if prescribed (the default).
+    fn state(&self) -> Option<BodyState> {
+        None
+    }
+    /// The corrected body at t0 + Δt/2 and t1 of the last step (`None` if prescribed, the
+    /// default): the wing's path for the wake's stage times ([`crate::wake_step`]).
+    fn step_path(&self) -> Option<[BodyState; 2]> {
+        None
+    }
 }
 
 /// The constrained mode's body: [`BodyParams`] (speed, attitude, heave), exact at any time.
@@ -287,24 +296,6 @@ pub(crate) trait BodyMotion: Clone {
 pub(crate) struct Prescribed;
 
 impl BodyMotion for Prescribed {
-    fn predict(
-        &mut self,
-        _: &Kinematics,
-        _: f64,
-        _: f64,
-    ) -> Result<Option<[BodyState; 2]>, SimError> {
-        Ok(None)
-    }
-    fn correct(
-        &mut self,
-        _: &Kinematics,
-        _: f64,
-        _: f64,
-        _: (V3, V3),
-    ) -> Result<Option<BodyState>, SimError> {
-        Ok(None)
-    }
-    fn accept(&mut self, _: (V3, V3)) {}
     fn wing_near(
         &self,
         kin: &Kinematics,
@@ -317,12 +308,6 @@ impl BodyMotion for Prescribed {
     }
     fn reference(&self, kin: &Kinematics) -> (V3, V3) {
         (V3::new(kin.body.speed, 0.0, 0.0), V3::zeros())
-    }
-    fn state(&self) -> Option<BodyState> {
-        None
-    }
-    fn step_path(&self) -> Option<[BodyState; 2]> {
-        None
     }
 }
 
@@ -1002,16 +987,6 @@ mod tests {
             ]);
             Ok(None)
         }
-        fn correct(
-            &mut self,
-            _: &Kinematics,
-            _: f64,
-            _: f64,
-            _: (V3, V3),
-        ) -> Result<Option<BodyState>, SimError> {
-            Ok(None)
-        }
-        fn accept(&mut self, _: (V3, V3)) {}
         fn wing_near(
             &self,
             kin: &Kinematics,
