@@ -10,7 +10,7 @@
 //! 3. the grid spacing is σ/2 of the drawn median core, or the point budget set it.
 //!
 //! Not asserted, because it fails on the wake itself and no grid fixes it: the fragment share
-//! ≤ 2 % (README, "Iso-surfaces behind the robot": 0.2–0.6 on the default run, and a finer grid
+//! ≤ 2 % (README, "Iso-surfaces behind the robot": 0.33–0.73 on `examples/physical-wake.toml`, and a finer grid
 //! does not lower it). The heavier check is
 //! `cargo run --release -p wakegait-cli --example iso_resolution` (the default run's wake at
 //! several spacings).
