@@ -153,7 +153,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         level,
                         m.component_areas().len(),
                         m.fragment_share(0.02),
-                        xw - xmin
+                        if m.vertices.is_empty() {
+                            0.0
+                        } else {
+                            xw - xmin
+                        }
                     );
                 }
                 println!("{line} total {:.2}s", t.elapsed().as_secs_f64());

@@ -330,6 +330,8 @@ pub struct IsoFragments {
     pub level: f64,
     pub share: f64,
     pub components: usize,
+    /// Total area of the surface \[m²\] ([`TriMesh::area`]).
+    pub area: f64,
     /// [`behind_wing`] \[m\].
     pub behind_wing: f64,
 }
@@ -383,6 +385,7 @@ pub fn post_process(
                 level,
                 share: mesh.fragment_share(FRAGMENT_FRACTION),
                 components: mesh.component_areas().len(),
+                area: mesh.area(),
                 behind_wing: behind_wing(&s.wing, &mesh),
             });
             if case.output.vtk {
@@ -682,6 +685,7 @@ pub fn fragments_json(f: &[IsoFragments]) -> serde_json::Value {
                     "level_1_s": x.level,
                     "share": x.share,
                     "components": x.components,
+                    "area_m2": x.area,
                     "behind_wing_m": x.behind_wing,
                 })
             })
