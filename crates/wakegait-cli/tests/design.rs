@@ -569,3 +569,32 @@ fn the_bat_reference_example_is_the_builtin_target() {
         built_in.params.gait.frequency
     );
 }
+
+/// The physical-wake design files (issue 18 item 7, README "Robot design") parse, carry a
+/// `[design]` table, and run on the physical wake: Bhagwat–Leishman cores with the strain
+/// correction, roll-up and every row free, in the design and in the twin's truth alike.
+#[test]
+fn the_physical_wake_design_examples_use_the_physical_wake() {
+    use wakegait_core::wake::CoreGrowthLaw;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    for (file, design) in [
+        ("design-twin-physical.toml", true),
+        ("design-twin-physical-local.toml", true),
+        ("robot-design-physical.toml", true),
+        ("twin-truth-physical.toml", false),
+    ] {
+        let case = wakegait_io::config::load_cases(&root.join(file))
+            .unwrap_or_else(|e| panic!("{file}: {e}"))
+            .remove(0);
+        assert_eq!(case.design.is_some(), design, "{file}");
+        let w = &case.params.wake;
+        let growth = w.core_growth.expect("core growth");
+        assert!(
+            matches!(growth.law, CoreGrowthLaw::BhagwatLeishman { .. }),
+            "{file}: {growth:?}"
+        );
+        assert!(growth.strain_correction, "{file}");
+        assert!(w.rollup.is_some(), "{file}");
+        assert!(w.age_limit.is_none(), "{file}: every row free");
+    }
+}
