@@ -15,6 +15,15 @@
 //!     'integrator = "adams-bashforth2"' 'core_growth_delta = 1.0'                   # variants
 //! ```
 //!
+//! Round 7 (README "Free wake", "Physical viscosity"): `--by-age` adds, per node kind, the
+//! node distances by age in bins of T/8 (where the two runs part) and the length over core
+//! radius of the rolled-up segments; every rolled-up run also prints, per cycle of age, the
+//! vortices of `rollup::matched_vortices` (nodes of one kind, side and sign over consecutive
+//! rows: |Γ|-weighted centroids, their largest difference also relative to U·age, the
+//! peers' "distance travelled") and the impulse per half cycle. `--fine-elements N` compares
+//! against N elements at the same time step instead (only the vortex nodes compare then).
+//! A perturbation test of the same case: `--reference 'core_radius = 0.0100001'`.
+//!
 //! Each argument is one variant: extra `[wake]` lines (separated by `;`) applied to both runs;
 //! `--cycles N`, `--elements N` and `--steps-per-cycle N` change the case. Δt_w/2 is a wake
 //! step of k/2 aero steps if k is even, else the aero step is halved too. With
@@ -23,9 +32,12 @@
 //! extrapolated far wake changes at one time step).
 
 use std::time::Instant;
+use wakegait_core::biot_savart::Segments;
 use wakegait_core::simulation::simulate;
 use wakegait_core::wake::Wake;
-use wakegait_core::wake::rollup::{VortexKind, matched_nodes, rows_impulse};
+use wakegait_core::wake::rollup::{
+    VortexKind, filament_segments, matched_nodes, matched_vortices, rows_impulse,
+};
 use wakegait_io::config::{self, Case};
 
 fn case(
@@ -73,6 +85,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut elements = None;
     let mut spc = None;
     let mut reference: Option<String> = None;
+    let mut by_age = false;
+    let mut fine_elements = None;
     let mut variants = vec![];
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -83,6 +97,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--cycles" => cycles = value()?,
             "--elements" => elements = Some(value()?),
             "--steps-per-cycle" => spc = Some(value()?),
+            "--by-age" => by_age = true,
+            "--fine-elements" => fine_elements = Some(value()?),
             "--reference" => reference = Some(args.next().ok_or("--reference needs lines")?),
             _ => variants.push(a),
         }
@@ -101,7 +117,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for v in &variants {
         let coarse = case(v, cycles, elements, spc)?;
         let k = coarse.params.wake.shed_interval;
-        let fine = if let Some(r) = &reference {
+        let fine = if let Some(e) = fine_elements {
+            // Spanwise refinement at the same time step: only the vortex nodes compare.
+            case(v, cycles, Some(e), spc)?
+        } else if let Some(r) = &reference {
             case(&format!("{v};{r}"), cycles, elements, spc)?
         } else if k.is_multiple_of(2) {
             let mut c = coarse.clone();
@@ -174,6 +193,54 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             print!(" {:.2}/{:.2}", percentile(&s, 0.5), percentile(&s, 0.95));
         }
         println!();
+        if aw.rolled_rows() > 0 && scale == 1 && by_age {
+            // Where the two runs' vortices part: node distances by kind and age (bins of
+            // T/8, from the roll-up on), median/p95 [mm].
+            let (pairs, _) = matched_nodes(aw, &bw, 0);
+            // Length over core radius of the rolled-up filaments (the coarse run's).
+            let mut segs = Segments::default();
+            let time = a.records.len().saturating_sub(1) as f64 * a.time_step;
+            filament_segments(aw, &coarse.params.wake, time, a.time_step, &mut segs);
+            let mut ratio: Vec<f64> = (0..segs.len())
+                .filter(|&i| !segs.core_radius.is_empty() && segs.core_radius[i] > 0.0)
+                .map(|i| {
+                    let (p, q) = (segs.a(i), segs.b(i));
+                    let l = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2))
+                        .sqrt();
+                    l / segs.core_radius[i]
+                })
+                .collect();
+            ratio.sort_by(f64::total_cmp);
+            println!(
+                "{:>40}  rolled-up segments: {} with l/sigma median {:.2}, p95 {:.2}, max {:.2}",
+                "",
+                ratio.len(),
+                percentile(&ratio, 0.5),
+                percentile(&ratio, 0.95),
+                ratio.last().copied().unwrap_or(f64::NAN)
+            );
+            let bins = 8 * cycles;
+            for kind in [VortexKind::Tip, VortexKind::Root, VortexKind::Inner] {
+                print!("{:>40}  {:>5} by age (T/8 bins):", "", kind.name());
+                for bin in 0..bins {
+                    let mut s: Vec<f64> = pairs
+                        .iter()
+                        .filter(|p| {
+                            let age = (last - p.shed_step) as f64 / spc_a as f64;
+                            p.kind == kind && (age * 8.0).floor() as usize == bin
+                        })
+                        .map(|p| p.distance * 1e3)
+                        .collect();
+                    if s.is_empty() {
+                        print!(" -");
+                        continue;
+                    }
+                    s.sort_by(f64::total_cmp);
+                    print!(" {:.1}/{:.1}", percentile(&s, 0.5), percentile(&s, 0.95));
+                }
+                println!();
+            }
+        }
         // The rolled-up wake (issue 18 item 5), per cycle of age (0 = W, the youngest full
         // cycle): node distances (rows by shedding step, nodes by kind), the largest change
         // of a node's circulation relative to the row's largest, and the rows' impulse.
@@ -203,6 +270,52 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     v.sort_by(f64::total_cmp);
                     v
                 };
+                // The vortices (per kind, side and sign over consecutive rows, e.g. the tip
+                // vortex of a half-stroke): |Γ|-weighted centroids and mean circulations.
+                let vort = matched_vortices(aw, &bw, start..end);
+                let speed = coarse.params.body.speed;
+                let dt_a = a.time_step;
+                let mut cd: Vec<f64> = vort
+                    .iter()
+                    .map(|v| (v.centroid.0 - v.centroid.1).norm() * 1e3)
+                    .collect();
+                cd.sort_by(f64::total_cmp);
+                let rel = vort.iter().fold(0.0f64, |m, v| {
+                    let age = (last as f64 - 0.5 * (v.steps.0 + v.steps.1) as f64) * dt_a;
+                    m.max((v.centroid.0 - v.centroid.1).norm() / (speed * age).max(1e-300))
+                });
+                let big: Vec<_> = vort.iter().filter(|v| v.rows >= 3).collect();
+                let mut cdb: Vec<f64> = big
+                    .iter()
+                    .map(|v| (v.centroid.0 - v.centroid.1).norm() * 1e3)
+                    .collect();
+                cdb.sort_by(f64::total_cmp);
+                let vg = vort.iter().fold(0.0f64, |m, v| {
+                    m.max((v.gamma.0 - v.gamma.1).abs() / gscale.max(1e-300))
+                });
+                // Impulse per half cycle.
+                let mid = start + (end - start) / 2;
+                let half = |r: std::ops::Range<usize>| {
+                    let (x, y) = (rows_impulse(aw, r.clone()), rows_impulse(&bw, r));
+                    100.0 * (x - y).norm() / y.norm().max(1e-300)
+                };
+                println!(
+                    "{:>40}  age {age}-{} T: {} vortices ({} of >= 3 rows): centroids median/max \
+                     {:.2}/{:.2} mm ({:.2}/{:.2} mm of >= 3 rows; max {:.2} % of U*age), mean \
+                     Gamma {:.2e}; impulse per half cycle {:.2} %, {:.2} %",
+                    "",
+                    age + 1,
+                    vort.len(),
+                    big.len(),
+                    percentile(&cd, 0.5),
+                    cd.last().copied().unwrap_or(f64::NAN),
+                    percentile(&cdb, 0.5),
+                    cdb.last().copied().unwrap_or(f64::NAN),
+                    100.0 * rel,
+                    vg,
+                    half(start..mid),
+                    half(mid..end),
+                );
                 println!(
                     "{:>40}  age {age}-{} T: nodes {:.2}/{:.2} mm (tips {:.2}/{:.2}), \
                      dGamma {:.2e} of {gscale:.3}, impulse {:.2} %, {} pairs, {unmatched} rows \

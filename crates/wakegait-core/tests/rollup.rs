@@ -262,3 +262,44 @@ fn node_circulations_converge_under_halving_of_the_wake_time_step() {
     assert!(scale > 0.01, "largest node circulation {scale}");
     assert!(worst < 0.01 * scale, "ΔΓ {worst:e} of {scale}");
 }
+
+#[test]
+fn vortices_group_the_nodes_of_one_kind_side_and_sign_over_consecutive_rows() {
+    // `matched_vortices` (the circulation-weighted vortex centroids of the convergence study,
+    // README "Free wake", round 7): every non-centre node with Γ_m ≠ 0 of the rolled-up rows
+    // belongs to exactly one vortex; each vortex is of one sign; the tip vortex changes sign
+    // over the stroke, so each side has tip vortices of both signs; a wake matched with
+    // itself has identical centroids and circulations.
+    use wakegait_core::wake::rollup::matched_vortices;
+    let r = simulate(&case(Some(0.25)), &mut |_| {}).unwrap();
+    let w = &r.final_wake;
+    let steps = 0..usize::MAX;
+    let v = matched_vortices(w, w, steps);
+    let nodes: usize = (0..w.rolled_rows())
+        .map(|row| {
+            let n = w.row_nodes(row).unwrap();
+            n.nodes
+                .iter()
+                .filter(|x| x.kind != VortexKind::Centre && x.gamma != 0.0)
+                .count()
+        })
+        .sum();
+    assert!(w.rolled_rows() > 40, "{} rolled-up rows", w.rolled_rows());
+    assert_eq!(v.iter().map(|x| x.rows).sum::<usize>(), nodes);
+    for x in &v {
+        assert!(x.rows >= 1 && x.steps.0 <= x.steps.1);
+        assert_eq!(x.centroid.0, x.centroid.1);
+        assert_eq!(x.gamma.0, x.gamma.1);
+        assert_eq!(x.gamma.0.signum(), x.sign, "{x:?}");
+    }
+    for side in [-1.0, 1.0] {
+        for sign in [-1.0, 1.0] {
+            assert!(
+                v.iter().any(|x| x.kind == VortexKind::Tip
+                    && x.sign == sign
+                    && x.centroid.0.y * side > 0.0),
+                "no tip vortex of sign {sign} on side {side}"
+            );
+        }
+    }
+}

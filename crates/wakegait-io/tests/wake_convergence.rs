@@ -1,7 +1,8 @@
 //! Time-step convergence of the free wake (issue 10; README "Free wake").
 //!
 //! These tests pin the **lattice** model of issue 10 (constant δ = 500, no roll-up), kept as
-//! an option since issue 18 made the Bhagwat–Leishman growth and the roll-up the default.
+//! an option since issue 18 made the roll-up the default (the core growth default is still
+//! δ = 500: the Bhagwat–Leishman law does not converge, README "Free wake").
 //!
 //! Case: the built-in `three-axes-rectangular` case (rectangular wing, 0.34 m span, 0.15 m
 //! chord, U = 1 m/s, f = 2 Hz), fully free (no frozen rows), 2 cycles, every other `[wake]`

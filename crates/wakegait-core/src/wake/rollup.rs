@@ -446,3 +446,122 @@ pub fn filament_segments(
     };
     wake.lattice_segments_aged(None, growth, groups, out);
 }
+
+/// One vortex of a rolled-up wake matched between two runs (see [`matched_vortices`]): the
+/// nodes of one kind, side and sign over consecutive rolled-up rows (e.g. the tip vortex of
+/// one half-stroke).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VortexPair {
+    /// Which vortex.
+    pub kind: VortexKind,
+    /// Sign of its circulation (±1).
+    pub sign: f64,
+    /// Shedding steps of its first and last row.
+    pub steps: (usize, usize),
+    /// Number of rows (nodes) it spans.
+    pub rows: usize,
+    /// Its |Γ|-weighted centroids in the two runs \[m\].
+    pub centroid: (V3, V3),
+    /// Its mean circulation Σ Γ_m / rows in the two runs [m²/s].
+    pub gamma: (f64, f64),
+}
+
+/// The vortices of the rolled-up rows of `a` shed in `steps` (half-open), each matched with
+/// the same rows and nodes of `b` (rows by shedding step, nodes by index where the two rows'
+/// node kinds agree; other rows are left out of both): a vortex is a maximal run of
+/// consecutive rolled-up rows whose node of one kind, side (left of the centre node or right)
+/// and rank among that side's nodes of its kind has one sign of Γ_m. Its centroid is
+/// Σ|Γ_m| x_m / Σ|Γ_m| (the peers' circulation-weighted vortex centroid; FLOWVPM's
+/// convergence measure), its circulation the mean Γ_m.
+pub fn matched_vortices(a: &Wake, b: &Wake, steps: std::ops::Range<usize>) -> Vec<VortexPair> {
+    type Key = (usize, bool, usize, bool); // (kind, right side, rank, positive)
+    let kind_id = |k: VortexKind| k as usize;
+    let mut open: Vec<(Key, usize)> = vec![]; // key → index into `acc`, rows of the last row
+    // (key, first step, last step, rows, Σ|Γ|x a, Σ|Γ|x b, Σ|Γ| a, Σ|Γ| b, ΣΓ a, ΣΓ b)
+    type Acc = (Key, usize, usize, usize, V3, V3, f64, f64, f64, f64);
+    let mut acc: Vec<Acc> = vec![];
+    let first = a.first_row_shed_at_or_after(steps.start);
+    for r in first..a.rolled_rows() {
+        let step = a.shed_step[r];
+        if step >= steps.end {
+            break;
+        }
+        let matched = b.shed_step.binary_search(&step).ok().and_then(|q| {
+            let (na, nb) = (a.row_nodes(r)?, b.row_nodes(q)?);
+            let same = na.nodes.len() == nb.nodes.len()
+                && na
+                    .nodes
+                    .iter()
+                    .zip(&nb.nodes)
+                    .all(|(x, y)| x.kind == y.kind);
+            same.then_some((q, na, nb))
+        });
+        let Some((q, na, nb)) = matched else {
+            open.clear();
+            continue;
+        };
+        let centre = na
+            .nodes
+            .iter()
+            .position(|v| v.kind == VortexKind::Centre)
+            .unwrap_or(na.nodes.len());
+        let mut now: Vec<(Key, usize)> = vec![];
+        let mut rank = std::collections::HashMap::new();
+        for (m, (va, vb)) in na.nodes.iter().zip(&nb.nodes).enumerate() {
+            if va.kind == VortexKind::Centre || va.gamma == 0.0 {
+                continue;
+            }
+            let right = m > centre;
+            let counter = rank.entry((kind_id(va.kind), right)).or_insert(0usize);
+            let key: Key = (kind_id(va.kind), right, *counter, va.gamma > 0.0);
+            *counter += 1;
+            let (xa, xb) = (na.position(a, r, m), nb.position(b, q, m));
+            let i = match open.iter().find(|(k, _)| *k == key) {
+                Some(&(_, i)) => i,
+                None => {
+                    acc.push((
+                        key,
+                        step,
+                        step,
+                        0,
+                        V3::zeros(),
+                        V3::zeros(),
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                    ));
+                    acc.len() - 1
+                }
+            };
+            let e = &mut acc[i];
+            e.2 = step;
+            e.3 += 1;
+            e.4 += xa * va.gamma.abs();
+            e.5 += xb * va.gamma.abs();
+            e.6 += va.gamma.abs();
+            e.7 += vb.gamma.abs();
+            e.8 += va.gamma;
+            e.9 += vb.gamma;
+            now.push((key, i));
+        }
+        open = now;
+    }
+    let kinds = [
+        VortexKind::Tip,
+        VortexKind::Root,
+        VortexKind::Inner,
+        VortexKind::Centre,
+    ];
+    acc.into_iter()
+        .map(|(key, s0, s1, rows, xa, xb, wa, _wb, ga, gb)| VortexPair {
+            kind: kinds[key.0],
+            sign: if key.3 { 1.0 } else { -1.0 },
+            steps: (s0, s1),
+            rows,
+            // One weight (a's) for both, so the two centroids are of the same nodes.
+            centroid: (xa / wa, xb / wa),
+            gamma: (ga / rows as f64, gb / rows as f64),
+        })
+        .collect()
+}
