@@ -80,6 +80,21 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[i]
 }
 
+/// Percentile `p` of `(value, weight)` pairs by weight (the value below which that share of the
+/// total weight lies).
+fn weighted_percentile(v: &mut [(f64, f64)], p: f64) -> f64 {
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = v.iter().map(|x| x.1).sum();
+    let mut acc = 0.0;
+    for x in v.iter() {
+        acc += x.1;
+        if acc >= p * total {
+            return x.0;
+        }
+    }
+    f64::NAN
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut cycles = 2usize;
     let mut elements = None;
@@ -219,6 +234,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 percentile(&ratio, 0.95),
                 ratio.last().copied().unwrap_or(f64::NAN)
             );
+            // The pair with the largest circulation change: both rows' nodes.
+            if let Some(w) = pairs.iter().max_by(|x, y| {
+                (x.gamma.0 - x.gamma.1)
+                    .abs()
+                    .total_cmp(&(y.gamma.0 - y.gamma.1).abs())
+            }) {
+                let show = |wk: &Wake| {
+                    let r = wk.first_row_shed_at_or_after(w.shed_step);
+                    wk.row_nodes(r)
+                        .map(|n| {
+                            n.nodes
+                                .iter()
+                                .map(|v| format!("{}:{:.4}", v.kind.name(), v.gamma))
+                                .collect::<Vec<_>>()
+                                .join(" ")
+                        })
+                        .unwrap_or_default()
+                };
+                println!(
+                    "{:>40}  largest dGamma at step {} ({}): {} | {}",
+                    "",
+                    w.shed_step,
+                    w.kind.name(),
+                    show(aw),
+                    show(&bw)
+                );
+            }
             let bins = 8 * cycles;
             for kind in [VortexKind::Tip, VortexKind::Root, VortexKind::Inner] {
                 print!("{:>40}  {:>5} by age (T/8 bins):", "", kind.name());
@@ -252,6 +294,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let pairs: Vec<_> = pairs.iter().filter(|p| p.shed_step < end).collect();
                 let mut dist: Vec<f64> = pairs.iter().map(|p| p.distance * 1e3).collect();
                 dist.sort_by(f64::total_cmp);
+                // Weighted by the nodes' |Γ_m| (where the circulation is).
+                let mut wdist: Vec<(f64, f64)> = pairs
+                    .iter()
+                    .map(|p| (p.distance * 1e3, p.gamma.0.abs()))
+                    .collect();
+                let (w50, w95) = (
+                    weighted_percentile(&mut wdist, 0.5),
+                    weighted_percentile(&mut wdist, 0.95),
+                );
                 let gscale = pairs
                     .iter()
                     .fold(0.0f64, |m, p| m.max(p.gamma.0.abs()).max(p.gamma.1.abs()));
@@ -317,7 +368,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     half(mid..end),
                 );
                 println!(
-                    "{:>40}  age {age}-{} T: nodes {:.2}/{:.2} mm (tips {:.2}/{:.2}), \
+                    "{:>40}  age {age}-{} T: nodes {:.2}/{:.2} mm (|Gamma|-weighted {w50:.2}/{w95:.2}; \
+                     tips {:.2}/{:.2}), \
                      dGamma {:.2e} of {gscale:.3}, impulse {:.2} %, {} pairs, {unmatched} rows \
                      split differently",
                     "",

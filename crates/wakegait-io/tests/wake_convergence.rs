@@ -153,3 +153,64 @@ fn extrapolated_far_wake_is_far_below_the_time_step_error() {
     // The error follows ε.
     assert!(m3 > 2.0 * m1 && p3 > 2.0 * p1, "eps 0.3: {m3:e} / {p3:e} m");
 }
+
+/// The built-in case at its defaults (rolled-up wake, δ = 500, every row free), 16 elements,
+/// 100 steps per cycle, 2 cycles, a row every `shed` steps.
+fn rolled_case(shed: usize) -> Case {
+    let mut text = config::DEFAULT_CASE_TOML.to_string();
+    text = text.replace("cycles = 3", "cycles = 2");
+    text = text.replace("elements = 40", "elements = 16");
+    text = text.replace(
+        "shed_every_steps = 2",
+        &format!("shed_every_steps = {shed}"),
+    );
+    text = text.replace("vtk = true", "vtk = false");
+    text = text.replace("figures = true", "figures = false");
+    config::parse_cases(&text)
+        .unwrap()
+        .into_iter()
+        .find(|c| c.name == "three-axes-rectangular")
+        .unwrap()
+}
+
+/// Issue 18 item 5 for the default (rolled-up) wake: W's vortex nodes (rows by shedding step,
+/// nodes by kind), its circulation-weighted vortex centroids (`rollup::matched_vortices`) and
+/// its impulse between Δt_w = T/50 and T/100. Measured (`cargo run --release -p
+/// wakegait-cli --example wake_convergence -- --cycles 2 --elements 16 '' 'core_growth =
+/// "bhagwat-leishman";strain_correction = false'`, 2026-12-22): nodes 0.39/2.85 mm
+/// median/p95, centroids ≤ 1.95 mm, impulse 1.92 %; at the physical δ (Bhagwat–Leishman)
+/// 14/78 mm, 22 mm and 21 %, so the bounds (the issue's 1 mm / 5 mm for the nodes, 5 mm for
+/// the centroids, 3 % for the impulse) fail for the physical law and pass for δ = 500.
+#[test]
+fn rolled_up_wake_converges_under_halving_of_the_wake_time_step() {
+    use wakegait_core::wake::rollup::{matched_nodes, matched_vortices, rows_impulse};
+    let a = simulate(&rolled_case(2).params, &mut |_| {})
+        .unwrap()
+        .final_wake;
+    let b = simulate(&rolled_case(1).params, &mut |_| {})
+        .unwrap()
+        .final_wake;
+    let end = a.shed_step.last().unwrap() + 1;
+    let start = end - 100;
+    let (pairs, unmatched) = matched_nodes(&a, &b, start);
+    assert!(pairs.len() > 200, "{} node pairs", pairs.len());
+    assert_eq!(unmatched, 0, "rows split differently");
+    let mut d: Vec<f64> = pairs.iter().map(|p| p.distance).collect();
+    d.sort_by(f64::total_cmp);
+    let at = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
+    let (median, p95) = (at(0.5), at(0.95));
+    let vortices = matched_vortices(&a, &b, start..end);
+    assert!(vortices.len() >= 10, "{} vortices", vortices.len());
+    let centroid = vortices
+        .iter()
+        .fold(0.0f64, |m, v| m.max((v.centroid.0 - v.centroid.1).norm()));
+    let (ia, ib) = (rows_impulse(&a, start..end), rows_impulse(&b, start..end));
+    let impulse = (ia - ib).norm() / ib.norm();
+    eprintln!(
+        "rolled-up W, T/50 vs T/100: nodes {median:e}/{p95:e} m, centroids {centroid:e} m, \
+         impulse {impulse:e}"
+    );
+    assert!(median < 1e-3 && p95 < 5e-3, "nodes {median:e} / {p95:e} m");
+    assert!(centroid < 5e-3, "vortex centroids {centroid:e} m");
+    assert!(impulse < 0.03, "impulse {impulse:e}");
+}
