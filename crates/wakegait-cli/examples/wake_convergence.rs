@@ -226,13 +226,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 })
                 .collect();
             ratio.sort_by(f64::total_cmp);
+            // The core rotation Ω·Δt_w = |Γ|Δt_w/(2πσ²) of the rolled-up filaments (RK4 is
+            // stable for ≤ 2√2 at points inside a core): the largest, and the share of |Γ|ℓ
+            // above 2√2.
+            let dt_w = coarse.params.wake.shed_interval as f64 * a.time_step;
+            let (mut omax, mut above, mut total) = (0.0f64, 0.0, 0.0);
+            for i in 0..segs.len() {
+                let Some(&r) = segs.core_radius.get(i) else {
+                    continue;
+                };
+                let (p, q) = (segs.a(i), segs.b(i));
+                let l =
+                    ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt();
+                let g = segs.gamma[i].abs();
+                let w = g * dt_w / (2.0 * std::f64::consts::PI * r * r);
+                omax = omax.max(w);
+                total += g * l;
+                if w > 2.0 * std::f64::consts::SQRT_2 {
+                    above += g * l;
+                }
+            }
             println!(
-                "{:>40}  rolled-up segments: {} with l/sigma median {:.2}, p95 {:.2}, max {:.2}",
+                "{:>40}  rolled-up segments: {} with l/sigma median {:.2}, p95 {:.2}, max {:.2}; \
+                 Omega*dt_w max {omax:.2}, share of |Gamma|l above 2.83: {:.1} %",
                 "",
                 ratio.len(),
                 percentile(&ratio, 0.5),
                 percentile(&ratio, 0.95),
-                ratio.last().copied().unwrap_or(f64::NAN)
+                ratio.last().copied().unwrap_or(f64::NAN),
+                100.0 * above / total.max(1e-300)
             );
             // The pair with the largest circulation change: both rows' nodes.
             if let Some(w) = pairs.iter().max_by(|x, y| {
