@@ -97,13 +97,16 @@ use nalgebra::{DMatrix, DVector};
 use crate::NumericalError;
 use crate::ParamError;
 use crate::aero::chordwise_airspeed;
+use crate::biot_savart::segment_velocity;
 use crate::biot_savart::{CoreModel, Points, Segments, SumOptions, induced_velocity_with};
-use crate::biot_savart::{Precision, segment_velocity};
 use crate::geometry::{BladeElements, Section, Segment, Wing};
 use crate::kinematics::Morphing;
 use crate::kinematics::{Detail, Kinematics, V3, WingState};
 use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, Snapshot, StepRecord};
 use crate::wake::{AgeLimit, RingCirculation, Wake, WakeIntegrator, WakeMode};
+use crate::wake_step::{FarWakeState, WakeStepper};
+
+mod wake_motion;
 
 /// Default chordwise panels of the UVLM (PteraSoftware's case and K&P's examples use 4).
 pub const DEFAULT_CHORDWISE_PANELS: usize = 4;
@@ -586,28 +589,30 @@ fn wake_segments(
     out: &mut Segments,
 ) {
     let dt = case.solver.time_step;
-    match (&case.wake.core_growth, case.wake.core.radius()) {
+    let r0 = match (&case.wake.core_growth, case.wake.core.radius()) {
         (Some(growth), Some(r0)) => {
             wake.segments_with_core_growth(None, growth, r0, step, dt, out);
-            if let Some((lat, g)) = bound {
-                for (e, &(a, b)) in lat.edges.iter().enumerate() {
-                    if g[e] != 0.0 {
-                        let (pa, pb) = (lat.vertex[a], lat.vertex[b]);
-                        out.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], g[e]);
-                        out.core_radius.push(r0);
-                    }
-                }
-            }
+            Some(r0)
         }
         _ => {
             wake.segments(None, out);
-            if let Some((lat, g)) = bound {
-                for (e, &(a, b)) in lat.edges.iter().enumerate() {
-                    if g[e] != 0.0 {
-                        let (pa, pb) = (lat.vertex[a], lat.vertex[b]);
-                        out.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], g[e]);
-                    }
-                }
+            None
+        }
+    };
+    if let Some((lat, g)) = bound {
+        push_bound(lat, g, r0, out);
+    }
+}
+
+/// Appends the lattice's edges with circulations `g` (zero ones skipped), with the core
+/// radius `r0` each if the segments carry radii.
+fn push_bound(lat: &Lattice, g: &[f64], r0: Option<f64>, out: &mut Segments) {
+    for (e, &(a, b)) in lat.edges.iter().enumerate() {
+        if g[e] != 0.0 {
+            let (pa, pb) = (lat.vertex[a], lat.vertex[b]);
+            out.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], g[e]);
+            if let Some(r0) = r0 {
+                out.core_radius.push(r0);
             }
         }
     }
@@ -658,11 +663,15 @@ pub fn simulate(
 
     let mut wake = Wake::new(np + 1);
     wake.ring_circulation = RingCirculation::AtShedding;
-    let wake_opts_f64 = SumOptions {
+    // The wake's velocity on the wing with the case's precision (f32 by default: relative
+    // error ~1e-7 of each term; the newest row's legs are summed with the bound kernel in f64).
+    let wake_opts = SumOptions {
         core: case.wake.core,
         summation: case.wake.summation,
-        precision: Precision::F64,
+        precision: case.wake.precision,
     };
+    let shed_interval = case.wake.shed_interval.max(1);
+    let mut far = FarWakeState::default();
     let bound_core = params
         .bound_core
         .model(case.wing.mean_chord, params.chordwise_panels);
@@ -716,7 +725,7 @@ pub fn simulate(
         // cores; the rest of the wake with its own cores.
         wake_segments(&wake, case, step, None, &mut segs);
         let newest = remove_row_edges(&mut segs, wake.row(wake.rows() - 1));
-        let mut u_wake = sum_at(&segs, &targets, &wake_opts_f64);
+        let mut u_wake = sum_at(&segs, &targets, &wake_opts);
         if step > 0 {
             let mut te = Segments::default();
             let row = lat.trailing_row();
@@ -854,11 +863,19 @@ pub fn simulate(
                     &edge_g,
                     (step, first_free_row, mirror, h),
                     &mut segs,
+                    &mut far,
                 )?;
             }
             let next = lattice_at(&cols.kin, params, t + dt, dt, h)?;
             wake.shed(step + 1, next.trailing_row(), &shed);
+            wake_motion::thin_rows(&mut wake, shed_interval, &mut far);
             wake.drop_aged(case.wake.age_limit, step + 1);
+            if let Some(rollup) = &case.wake.rollup
+                && wake.roll_up(rollup, (step + 1) as f64 * dt, dt, mirror) > 0
+            {
+                // The consolidated rows' points moved (crate::wake_step, "Far wake").
+                far.clear();
+            }
         }
         g_prev = g;
         while next_snapshot.peek().is_some_and(|&&s| s == step) {
@@ -906,6 +923,7 @@ fn move_wake(
     edge_g: &[f64],
     (step, first_free_row, mirror, h): (usize, usize, bool, f64),
     segs: &mut Segments,
+    far: &mut FarWakeState,
 ) -> Result<(), SimError> {
     let dt = case.solver.time_step;
     let limit = 100.0 * (case.body.speed + kin_speed_bound(lat));
@@ -946,6 +964,33 @@ fn move_wake(
         }
         Some(method) => {
             let t0 = step as f64 * dt;
+            let stepper = WakeStepper {
+                kin,
+                params: &case.wake,
+                mirror,
+                time_step: dt,
+                speed: case.body.speed,
+                body_path: None,
+            };
+            if let Some(split) = stepper.far_split(wake, step, 1) {
+                let mut stage = |c: f64| {
+                    (c != 0.0)
+                        .then(|| lattice_at(kin, params, t0 + c * dt, dt, h))
+                        .transpose()
+                };
+                wake_motion::step_split(
+                    wake,
+                    case,
+                    split,
+                    (step, first_free_row, mirror),
+                    (lat, edge_g),
+                    &mut stage,
+                    &check,
+                    far,
+                )?;
+                return Ok(());
+            }
+            far.clear();
             wake.step_runge_kutta(method, dt, first_free_row, None, |w, c| {
                 let t = t0 + c * dt;
                 let stage = if c == 0.0 {

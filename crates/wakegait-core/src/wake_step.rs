@@ -130,7 +130,7 @@ impl WakeStepper<'_> {
 
     /// If the old rows' velocity is to be extrapolated: the core growth law, σ0 and the
     /// number of rows that are old at the step's start and at its end, R and R_next.
-    fn far_split(&self, wake: &Wake, step0: usize, k: usize) -> Option<FarSplit> {
+    pub(crate) fn far_split(&self, wake: &Wake, step0: usize, k: usize) -> Option<FarSplit> {
         let FarWake::Extrapolated { max_omega_dt } = self.params.far_wake else {
             return None;
         };
@@ -281,13 +281,13 @@ impl WakeStepper<'_> {
 }
 
 /// The split of one wake step's sources (see [`WakeStepper::far_split`]).
-struct FarSplit {
-    growth: CoreGrowth,
-    r0: f64,
+pub(crate) struct FarSplit {
+    pub(crate) growth: CoreGrowth,
+    pub(crate) r0: f64,
     /// Rows old at the step's start (groups 0..r_old are summed once).
-    r_old: usize,
+    pub(crate) r_old: usize,
     /// Rows old at the step's end.
-    r_next: usize,
+    pub(crate) r_next: usize,
 }
 
 /// The old rows' velocity between the wake steps of [`FarWake::Extrapolated`] (module docs).
@@ -303,6 +303,13 @@ pub struct FarWakeState {
 }
 
 impl FarWakeState {
+    /// True if the row shed at `shed_step` lies among the old rows whose velocities are
+    /// stored (a change to that row invalidates them).
+    pub(crate) fn has_source(&self, shed_step: usize) -> bool {
+        self.sources
+            .is_some_and(|(a, b)| a <= shed_step && shed_step <= b)
+    }
+
     /// Forgets the stored velocities.
     pub fn clear(&mut self) {
         self.sources = None;
@@ -317,7 +324,13 @@ impl FarWakeState {
 
     /// u_S(t0) − u_S(t0 − Δt_w) at every target point (rows `first_row..`), zero where the
     /// previous value is not of the same old rows or the point is new.
-    fn slope(&self, wake: &Wake, first_row: usize, r_old: usize, u_old: &[V3]) -> Vec<V3> {
+    pub(crate) fn slope(
+        &self,
+        wake: &Wake,
+        first_row: usize,
+        r_old: usize,
+        u_old: &[V3],
+    ) -> Vec<V3> {
         let mut d = vec![V3::zeros(); u_old.len()];
         if self.sources.is_none() || self.sources != Self::key(wake, r_old) {
             return d;
@@ -335,7 +348,7 @@ impl FarWakeState {
 
     /// Keeps u_S + u_turning, the velocity of the rows `0..r_next` (old at the next step's
     /// start), at the current points.
-    fn store(
+    pub(crate) fn store(
         &mut self,
         wake: &Wake,
         first_row: usize,
