@@ -80,13 +80,18 @@ pub fn run_cases(
             None => simulate_with_progress(case, k, cases.len(), progress)?,
         };
         let sim_time = started.elapsed().as_secs_f64();
-        let wake = (case.params.wake.mode != WakeMode::Off).then(|| {
-            WakeStructure::from_wake(
-                &result.final_wake,
-                &result.final_wing.body_position,
-                case.steps_per_cycle,
+        let wake = if case.params.wake.mode != WakeMode::Off {
+            Some(
+                wakegait_core::design::objective::wake_structure(
+                    &case.params,
+                    &result,
+                    case.steps_per_cycle,
+                )
+                .map_err(Failure::simulation(format!("case \"{}\"", case.name)))?,
             )
-        });
+        } else {
+            None
+        };
         let dir = out.map(|o| o.join(&case.name)).unwrap_or_default();
         if out.is_some() {
             results::write_case_tables(&dir, &result, wake.as_ref())

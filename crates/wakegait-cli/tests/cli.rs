@@ -303,6 +303,67 @@ fn valid_run_writes_the_contract_files() {
     }
 }
 
+/// Every file under `dir` (relative paths, sorted) with, for a CSV, its header and line count.
+fn output_set(dir: &Path) -> Vec<(String, Option<(String, usize)>)> {
+    fn walk(root: &Path, d: &Path, out: &mut Vec<(String, Option<(String, usize)>)>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+                continue;
+            }
+            let rel = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
+            let csv = (p.extension().is_some_and(|x| x == "csv")).then(|| {
+                let text = std::fs::read_to_string(&p).unwrap();
+                (header(&p), text.lines().count())
+            });
+            out.push((rel, csv));
+        }
+    }
+    let mut out = vec![];
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+/// Issue 19, item 2: a UVLM run of the default case's one-axis wing (small grid, figures and
+/// VTK on) writes the same files as the lifting line's, every CSV with the same header and,
+/// apart from the rolled-up vortex list, the same number of rows (forces and circulation per
+/// step and element, W on the element layout with a row per wake step).
+#[test]
+fn a_uvlm_run_writes_the_same_outputs() {
+    let case = |model: &str| {
+        format!(
+            "name = \"m\"\n[gait]\nmorphing = \"one-axis\"\n[solver]\nelements = 8\nsteps_per_cycle = 20\ncycles = 1\n[aero]\nmodel = \"{model}\"\n[output]\nvtk_every = 10\n"
+        )
+    };
+    let mut sets = vec![];
+    for model in ["ullt", "uvlm"] {
+        let (o, out) = run_case(&format!("outputs-{model}"), &case(model));
+        assert!(
+            o.status.success(),
+            "{model}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let mut set = output_set(&out);
+        for (name, csv) in &mut set {
+            // The number of rolled-up vortices depends on the wake, not on the layout.
+            if name.ends_with("wake_vortices.csv") {
+                *csv = csv.take().map(|(h, _)| (h, 0));
+            }
+        }
+        // Filament snapshots exist once rows have rolled up: the UVLM sheds at the end of a
+        // step (t + Δt), so its first rolled row comes one snapshot earlier.
+        set.retain(|(n, _)| !n.contains("filaments_"));
+        sets.push(set);
+    }
+    let names: Vec<&String> = sets[0].iter().map(|(n, _)| n).collect();
+    assert!(names.iter().any(|n| n.ends_with("wake_points.csv")));
+    assert!(names.iter().any(|n| n.ends_with(".png")));
+    assert!(names.iter().any(|n| n.ends_with(".vtp")));
+    assert_eq!(sets[0], sets[1]);
+}
+
 #[test]
 fn print_default_is_a_valid_case_file() {
     let o = bin().args(["config", "--print-default"]).output().unwrap();

@@ -149,6 +149,10 @@ pub struct Snapshot {
     pub wake: Wake,
     /// Induced velocity at the wake points [m/s] (free wake only; empty otherwise).
     pub wake_velocity: Vec<V3>,
+    /// The wing's own vortex segments when they are not the quarter-chord strip of `gamma`
+    /// and `wing`: the UVLM's rings (edges with their merged circulations, no core radii;
+    /// [`crate::uvlm`]). None for the lifting line.
+    pub wing_segments: Option<Segments>,
 }
 
 /// Progress reported to an observer after every step.
@@ -951,6 +955,7 @@ fn snapshot(
         gamma: gamma.to_vec(),
         wake: wake.clone(),
         wake_velocity,
+        wing_segments: None,
     }
 }
 

@@ -887,6 +887,7 @@ pub fn simulate(
                 gamma: gamma.clone(),
                 wake: wake.clone(),
                 wake_velocity: Vec::new(),
+                wing_segments: Some(bound_segs.clone()),
             });
         }
         if step > 0 {
@@ -910,6 +911,65 @@ pub fn simulate(
         final_wing,
         final_wake: wake,
     })
+}
+
+/// The UVLM's wake on the lifting line's layout, for the design search's wake structure W
+/// (DESIGN.md §9): the columns at the blade-element edges (a morphing wing's wrist columns
+/// dropped), each element's ring circulation the width-weighted sum of its panels' (as the
+/// per-element Γ of the records), and only the rows shed at multiples of
+/// `wake.shed_interval` (the rows the lifting line sheds; every row kept by
+/// [`simulate`] but the newest is one of them). `wake` is the [`SimulationResult::final_wake`]
+/// of [`simulate`] on `case`.
+pub fn element_wake(case: &CaseParams, wake: &Wake) -> Result<Wake, SimError> {
+    let wing = Wing::new(case.wing)?;
+    let elements =
+        BladeElements::with_spacing(&wing, case.solver.elements, case.aero.spanwise_spacing)?;
+    let kin = Kinematics {
+        wing,
+        elements,
+        gait: case.gait.clone(),
+        body: case.body,
+    };
+    let rigid = |g: &Morphing| matches!(g, Morphing::Rigid { .. });
+    let cols = Columns::new(&kin, !(rigid(&case.gait.left) && rigid(&case.gait.right)));
+    if wake.columns != cols.gap.len() + 1 {
+        return Err(ParamError::new(
+            "wake.columns",
+            wake.columns as f64,
+            format!(
+                "{} (the UVLM lattice's columns of this case)",
+                cols.gap.len() + 1
+            ),
+        )
+        .into());
+    }
+    // Element i spans the columns from its first panel's left edge to its last panel's right.
+    let mut edge_cols: Vec<usize> = cols.element_panels.iter().map(|p| p[0].0).collect();
+    edge_cols.push(
+        cols.element_panels
+            .last()
+            .and_then(|p| p.last())
+            .map_or(0, |q| q.0 + 1),
+    );
+    let k = case.wake.shed_interval.max(1);
+    let mut out = Wake::new(edge_cols.len());
+    out.ring_circulation = wake.ring_circulation;
+    for r in (0..wake.rows()).filter(|&r| wake.shed_step[r].is_multiple_of(k)) {
+        let row: Vec<V3> = edge_cols.iter().map(|&j| wake.row(r)[j]).collect();
+        let g = wake.row_circulation(r);
+        let gamma: Vec<f64> = cols
+            .element_panels
+            .iter()
+            .map(|ps| ps.iter().map(|&(q, w)| w * g[q]).sum())
+            .collect();
+        out.shed(wake.shed_step[r], &row, &gamma);
+        if let Some(nodes) = wake.nodes.get(r) {
+            let mut nodes = nodes.clone();
+            nodes.owner = edge_cols.iter().map(|&j| nodes.owner[j]).collect();
+            out.nodes.push(nodes);
+        }
+    }
+    Ok(out)
 }
 
 /// Moves the free wake over one step (module docs).

@@ -428,6 +428,28 @@ impl crate::simulation::Snapshot {
     /// σ = [`crate::field::DEFAULT_CORE_RADIUS`] for the vorticity.
     pub fn lattice(&self, params: &WakeParams, time_step: f64) -> (Segments, FieldParams) {
         let mut segments = Segments::default();
+        if let Some(wing) = &self.wing_segments {
+            // The UVLM's rings: the wake alone, then the rings with the wake's core at age 0.
+            let t = self.step as f64 * time_step;
+            let r0 = match (&params.core_growth, params.core.radius()) {
+                (Some(growth), Some(r0)) => {
+                    self.wake
+                        .segments_at_time(None, growth, r0, t, time_step, &mut segments);
+                    Some(r0)
+                }
+                _ => {
+                    self.wake.segments(None, &mut segments);
+                    None
+                }
+            };
+            for k in 0..wing.len() {
+                segments.push(wing.a(k), wing.b(k), wing.gamma[k]);
+                if let Some(r0) = r0 {
+                    segments.core_radius.push(r0);
+                }
+            }
+            return (segments, FieldParams::for_core(params.core));
+        }
         let bound = BoundLattice {
             quarter_chord: &self.wing.edge_quarter_chord,
             gamma: &self.gamma,

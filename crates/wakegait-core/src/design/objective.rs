@@ -12,8 +12,27 @@ use crate::simulation::{SimError, simulate};
 /// The wake structure W of a simulated case (`steps_per_cycle` output steps per gait cycle).
 pub fn wake_of(case: &CaseParams, steps_per_cycle: usize) -> Result<WakeStructure, SimError> {
     let r = simulate(case, &mut |_| {})?;
+    wake_structure(case, &r, steps_per_cycle)
+}
+
+/// The wake structure W of the result `r` of `case` (one definition for the design search and
+/// a run's `wake_points.csv`): the UVLM's lattice wake is taken on the lifting line's layout
+/// first (element edges, a row per wake step, [`crate::uvlm::element_wake`]).
+pub fn wake_structure(
+    case: &CaseParams,
+    r: &crate::simulation::SimulationResult,
+    steps_per_cycle: usize,
+) -> Result<WakeStructure, SimError> {
+    let element;
+    let wake = match case.aero.model {
+        crate::aero::AeroModel::Uvlm(_) => {
+            element = crate::uvlm::element_wake(case, &r.final_wake)?;
+            &element
+        }
+        _ => &r.final_wake,
+    };
     Ok(WakeStructure::from_wake(
-        &r.final_wake,
+        wake,
         &r.final_wing.body_position,
         steps_per_cycle,
     ))
