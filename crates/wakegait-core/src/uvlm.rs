@@ -63,12 +63,17 @@
 //! after the solve at t_s the wake points move (free wake) and a new row is shed at the
 //! trailing ring's rear vertices at t_{s+1}, so the newest wake ring (between that row and the
 //! previous one) carries G_{m−1,i}(t_s) ([`crate::wake::RingCirculation::AtShedding`], forced
-//! for this model; the wake is shed every step whatever `shed_every_steps` says). The wake
-//! rows are the case's [`crate::wake::Wake`]; its points move with the velocity induced by
-//! the bound rings (with the wake's core model, age 0) and the wake, by forward Euler
-//! ([`UvlmWakeStep::Euler`], PteraSoftware's) or by the case's integrator (Adams–Bashforth 2;
-//! a Runge–Kutta integrator with the wing's lattice at the stage times and its circulation
-//! held at G(t_s)).
+//! for this model). The wake rows are the case's [`crate::wake::Wake`]; its points move with
+//! the velocity induced by the bound rings (with the wake's core model, age 0) and the wake, by
+//! forward Euler ([`UvlmWakeStep::Euler`], PteraSoftware's) or by the case's integrator
+//! (Adams–Bashforth 2; a Runge–Kutta integrator with the wing's lattice at the stage times and
+//! its circulation held at G(t_s), the old rows extrapolated as the lifting line's far wake).
+//! With `wake.shed_interval` = k > 1 the rows shed between multiples of k are merged into
+//! their neighbours once a newer row exists, and rows older than τ_c roll up into filaments
+//! ([`crate::wake::rollup`]), so the UVLM's wake has the lifting line's rows and far wake
+//! (module `wake_motion`). The wake's velocity at the collocation points and edge midpoints is
+//! summed in the case's precision (`wake.precision`, f32 by default), the newest row's legs in
+//! f64 with the bound kernel.
 //!
 //! **Loads** (unsteady Kutta–Joukowski with the unsteady Bernoulli term, K&P §13.12 in
 //! PteraSoftware's form):
@@ -571,6 +576,44 @@ fn to_points(p: &[V3]) -> Points {
     out
 }
 
+/// The mirror partner (about y = 0, column j ↔ np − j) of every target of the wake sum on the
+/// wing: the m × np collocation points, then the edge midpoints in [`Lattice::edges`] order.
+fn mirror_partners(m: usize, np: usize) -> Vec<usize> {
+    let colloc = (0..m).flat_map(|p| (0..np).map(move |i| p * np + (np - 1 - i)));
+    let span = (0..=m).flat_map(|r| (0..np).map(move |i| m * np + r * np + (np - 1 - i)));
+    let stream =
+        (0..m).flat_map(|r| (0..=np).map(move |j| m * np + (m + 1) * np + r * (np + 1) + (np - j)));
+    colloc.chain(span).chain(stream).collect()
+}
+
+/// [`sum_at`], with `partner` (a mirror-symmetric lattice and segments, see
+/// [`mirror_partners`]) summed at one target of each pair and mirrored, (u, v, w) → (u, −v, w)
+/// (v = 0 on the symmetry plane).
+fn sum_mirrored(
+    segments: &Segments,
+    targets: &[V3],
+    partner: Option<&[usize]>,
+    opts: &SumOptions,
+) -> Vec<V3> {
+    let Some(partner) = partner else {
+        return sum_at(segments, targets, opts);
+    };
+    debug_assert_eq!(partner.len(), targets.len());
+    let half: Vec<usize> = (0..targets.len()).filter(|&k| partner[k] >= k).collect();
+    let pts: Vec<V3> = half.iter().map(|&k| targets[k]).collect();
+    let mut out = vec![V3::zeros(); targets.len()];
+    for (&k, u) in half.iter().zip(sum_at(segments, &pts, opts)) {
+        let q = partner[k];
+        if q == k {
+            out[k] = V3::new(u.x, 0.0, u.z);
+        } else {
+            out[k] = u;
+            out[q] = V3::new(u.x, -u.y, u.z);
+        }
+    }
+    out
+}
+
 fn sum_at(segments: &Segments, targets: &[V3], opts: &SumOptions) -> Vec<V3> {
     let mut out = vec![[0.0; 3]; targets.len()];
     if !segments.is_empty() && !targets.is_empty() {
@@ -671,6 +714,8 @@ pub fn simulate(
         precision: case.wake.precision,
     };
     let shed_interval = case.wake.shed_interval.max(1);
+    // A symmetric case sums the wake's velocity on one half of the wing's targets.
+    let partner = mirror.then(|| mirror_partners(m, np));
     let mut far = FarWakeState::default();
     let bound_core = params
         .bound_core
@@ -725,7 +770,7 @@ pub fn simulate(
         // cores; the rest of the wake with its own cores.
         wake_segments(&wake, case, step, None, &mut segs);
         let newest = remove_row_edges(&mut segs, wake.row(wake.rows() - 1));
-        let mut u_wake = sum_at(&segs, &targets, &wake_opts);
+        let mut u_wake = sum_mirrored(&segs, &targets, partner.as_deref(), &wake_opts);
         if step > 0 {
             let mut te = Segments::default();
             let row = lat.trailing_row();
@@ -734,7 +779,8 @@ pub fn simulate(
                 te.push([a.x, a.y, a.z], [b.x, b.y, b.z], -g_prev[(m - 1) * np + i]);
             }
             debug_assert!(newest <= np);
-            for (u, v) in u_wake.iter_mut().zip(sum_at(&te, &targets, &bound_opts)) {
+            let u_te = sum_mirrored(&te, &targets, partner.as_deref(), &bound_opts);
+            for (u, v) in u_wake.iter_mut().zip(u_te) {
                 *u += v;
             }
         }
