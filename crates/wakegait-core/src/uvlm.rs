@@ -63,12 +63,17 @@
 //! after the solve at t_s the wake points move (free wake) and a new row is shed at the
 //! trailing ring's rear vertices at t_{s+1}, so the newest wake ring (between that row and the
 //! previous one) carries G_{m−1,i}(t_s) ([`crate::wake::RingCirculation::AtShedding`], forced
-//! for this model; the wake is shed every step whatever `shed_every_steps` says). The wake
-//! rows are the case's [`crate::wake::Wake`]; its points move with the velocity induced by
-//! the bound rings (with the wake's core model, age 0) and the wake, by forward Euler
-//! ([`UvlmWakeStep::Euler`], PteraSoftware's) or by the case's integrator (Adams–Bashforth 2;
-//! a Runge–Kutta integrator with the wing's lattice at the stage times and its circulation
-//! held at G(t_s)).
+//! for this model). The wake rows are the case's [`crate::wake::Wake`]; its points move with
+//! the velocity induced by the bound rings (with the wake's core model, age 0) and the wake, by
+//! forward Euler ([`UvlmWakeStep::Euler`], PteraSoftware's) or by the case's integrator
+//! (Adams–Bashforth 2; a Runge–Kutta integrator with the wing's lattice at the stage times and
+//! its circulation held at G(t_s), the old rows extrapolated as the lifting line's far wake).
+//! With `wake.shed_interval` = k > 1 the rows shed between multiples of k are merged into
+//! their neighbours once a newer row exists, and rows older than τ_c roll up into filaments
+//! ([`crate::wake::rollup`]), so the UVLM's wake has the lifting line's rows and far wake
+//! (module `wake_motion`). The wake's velocity at the collocation points and edge midpoints is
+//! summed in the case's precision (`wake.precision`, f32 by default), the newest row's legs in
+//! f64 with the bound kernel.
 //!
 //! **Loads** (unsteady Kutta–Joukowski with the unsteady Bernoulli term, K&P §13.12 in
 //! PteraSoftware's form):
@@ -97,13 +102,16 @@ use nalgebra::{DMatrix, DVector};
 use crate::NumericalError;
 use crate::ParamError;
 use crate::aero::chordwise_airspeed;
+use crate::biot_savart::segment_velocity;
 use crate::biot_savart::{CoreModel, Points, Segments, SumOptions, induced_velocity_with};
-use crate::biot_savart::{Precision, segment_velocity};
 use crate::geometry::{BladeElements, Section, Segment, Wing};
 use crate::kinematics::Morphing;
 use crate::kinematics::{Detail, Kinematics, V3, WingState};
 use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, Snapshot, StepRecord};
 use crate::wake::{AgeLimit, RingCirculation, Wake, WakeIntegrator, WakeMode};
+use crate::wake_step::{FarWakeState, WakeStepper};
+
+mod wake_motion;
 
 /// Default chordwise panels of the UVLM (PteraSoftware's case and K&P's examples use 4).
 pub const DEFAULT_CHORDWISE_PANELS: usize = 4;
@@ -568,6 +576,44 @@ fn to_points(p: &[V3]) -> Points {
     out
 }
 
+/// The mirror partner (about y = 0, column j ↔ np − j) of every target of the wake sum on the
+/// wing: the m × np collocation points, then the edge midpoints in [`Lattice::edges`] order.
+fn mirror_partners(m: usize, np: usize) -> Vec<usize> {
+    let colloc = (0..m).flat_map(|p| (0..np).map(move |i| p * np + (np - 1 - i)));
+    let span = (0..=m).flat_map(|r| (0..np).map(move |i| m * np + r * np + (np - 1 - i)));
+    let stream =
+        (0..m).flat_map(|r| (0..=np).map(move |j| m * np + (m + 1) * np + r * (np + 1) + (np - j)));
+    colloc.chain(span).chain(stream).collect()
+}
+
+/// [`sum_at`], with `partner` (a mirror-symmetric lattice and segments, see
+/// [`mirror_partners`]) summed at one target of each pair and mirrored, (u, v, w) → (u, −v, w)
+/// (v = 0 on the symmetry plane).
+fn sum_mirrored(
+    segments: &Segments,
+    targets: &[V3],
+    partner: Option<&[usize]>,
+    opts: &SumOptions,
+) -> Vec<V3> {
+    let Some(partner) = partner else {
+        return sum_at(segments, targets, opts);
+    };
+    debug_assert_eq!(partner.len(), targets.len());
+    let half: Vec<usize> = (0..targets.len()).filter(|&k| partner[k] >= k).collect();
+    let pts: Vec<V3> = half.iter().map(|&k| targets[k]).collect();
+    let mut out = vec![V3::zeros(); targets.len()];
+    for (&k, u) in half.iter().zip(sum_at(segments, &pts, opts)) {
+        let q = partner[k];
+        if q == k {
+            out[k] = V3::new(u.x, 0.0, u.z);
+        } else {
+            out[k] = u;
+            out[q] = V3::new(u.x, -u.y, u.z);
+        }
+    }
+    out
+}
+
 fn sum_at(segments: &Segments, targets: &[V3], opts: &SumOptions) -> Vec<V3> {
     let mut out = vec![[0.0; 3]; targets.len()];
     if !segments.is_empty() && !targets.is_empty() {
@@ -586,28 +632,30 @@ fn wake_segments(
     out: &mut Segments,
 ) {
     let dt = case.solver.time_step;
-    match (&case.wake.core_growth, case.wake.core.radius()) {
+    let r0 = match (&case.wake.core_growth, case.wake.core.radius()) {
         (Some(growth), Some(r0)) => {
             wake.segments_with_core_growth(None, growth, r0, step, dt, out);
-            if let Some((lat, g)) = bound {
-                for (e, &(a, b)) in lat.edges.iter().enumerate() {
-                    if g[e] != 0.0 {
-                        let (pa, pb) = (lat.vertex[a], lat.vertex[b]);
-                        out.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], g[e]);
-                        out.core_radius.push(r0);
-                    }
-                }
-            }
+            Some(r0)
         }
         _ => {
             wake.segments(None, out);
-            if let Some((lat, g)) = bound {
-                for (e, &(a, b)) in lat.edges.iter().enumerate() {
-                    if g[e] != 0.0 {
-                        let (pa, pb) = (lat.vertex[a], lat.vertex[b]);
-                        out.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], g[e]);
-                    }
-                }
+            None
+        }
+    };
+    if let Some((lat, g)) = bound {
+        push_bound(lat, g, r0, out);
+    }
+}
+
+/// Appends the lattice's edges with circulations `g` (zero ones skipped), with the core
+/// radius `r0` each if the segments carry radii.
+fn push_bound(lat: &Lattice, g: &[f64], r0: Option<f64>, out: &mut Segments) {
+    for (e, &(a, b)) in lat.edges.iter().enumerate() {
+        if g[e] != 0.0 {
+            let (pa, pb) = (lat.vertex[a], lat.vertex[b]);
+            out.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], g[e]);
+            if let Some(r0) = r0 {
+                out.core_radius.push(r0);
             }
         }
     }
@@ -658,11 +706,17 @@ pub fn simulate(
 
     let mut wake = Wake::new(np + 1);
     wake.ring_circulation = RingCirculation::AtShedding;
-    let wake_opts_f64 = SumOptions {
+    // The wake's velocity on the wing with the case's precision (f32 by default: relative
+    // error ~1e-7 of each term; the newest row's legs are summed with the bound kernel in f64).
+    let wake_opts = SumOptions {
         core: case.wake.core,
         summation: case.wake.summation,
-        precision: Precision::F64,
+        precision: case.wake.precision,
     };
+    let shed_interval = case.wake.shed_interval.max(1);
+    // A symmetric case sums the wake's velocity on one half of the wing's targets.
+    let partner = mirror.then(|| mirror_partners(m, np));
+    let mut far = FarWakeState::default();
     let bound_core = params
         .bound_core
         .model(case.wing.mean_chord, params.chordwise_panels);
@@ -716,7 +770,7 @@ pub fn simulate(
         // cores; the rest of the wake with its own cores.
         wake_segments(&wake, case, step, None, &mut segs);
         let newest = remove_row_edges(&mut segs, wake.row(wake.rows() - 1));
-        let mut u_wake = sum_at(&segs, &targets, &wake_opts_f64);
+        let mut u_wake = sum_mirrored(&segs, &targets, partner.as_deref(), &wake_opts);
         if step > 0 {
             let mut te = Segments::default();
             let row = lat.trailing_row();
@@ -725,7 +779,8 @@ pub fn simulate(
                 te.push([a.x, a.y, a.z], [b.x, b.y, b.z], -g_prev[(m - 1) * np + i]);
             }
             debug_assert!(newest <= np);
-            for (u, v) in u_wake.iter_mut().zip(sum_at(&te, &targets, &bound_opts)) {
+            let u_te = sum_mirrored(&te, &targets, partner.as_deref(), &bound_opts);
+            for (u, v) in u_wake.iter_mut().zip(u_te) {
                 *u += v;
             }
         }
@@ -854,11 +909,19 @@ pub fn simulate(
                     &edge_g,
                     (step, first_free_row, mirror, h),
                     &mut segs,
+                    &mut far,
                 )?;
             }
             let next = lattice_at(&cols.kin, params, t + dt, dt, h)?;
             wake.shed(step + 1, next.trailing_row(), &shed);
+            wake_motion::thin_rows(&mut wake, shed_interval, &mut far);
             wake.drop_aged(case.wake.age_limit, step + 1);
+            if let Some(rollup) = &case.wake.rollup
+                && wake.roll_up(rollup, (step + 1) as f64 * dt, dt, mirror) > 0
+            {
+                // The consolidated rows' points moved (crate::wake_step, "Far wake").
+                far.clear();
+            }
         }
         g_prev = g;
         while next_snapshot.peek().is_some_and(|&&s| s == step) {
@@ -870,6 +933,7 @@ pub fn simulate(
                 gamma: gamma.clone(),
                 wake: wake.clone(),
                 wake_velocity: Vec::new(),
+                wing_segments: Some(bound_segs.clone()),
             });
         }
         if step > 0 {
@@ -895,6 +959,65 @@ pub fn simulate(
     })
 }
 
+/// The UVLM's wake on the lifting line's layout, for the design search's wake structure W
+/// (DESIGN.md §9): the columns at the blade-element edges (a morphing wing's wrist columns
+/// dropped), each element's ring circulation the width-weighted sum of its panels' (as the
+/// per-element Γ of the records), and only the rows shed at multiples of
+/// `wake.shed_interval` (the rows the lifting line sheds; every row kept by
+/// [`simulate`] but the newest is one of them). `wake` is the [`SimulationResult::final_wake`]
+/// of [`simulate`] on `case`.
+pub fn element_wake(case: &CaseParams, wake: &Wake) -> Result<Wake, SimError> {
+    let wing = Wing::new(case.wing)?;
+    let elements =
+        BladeElements::with_spacing(&wing, case.solver.elements, case.aero.spanwise_spacing)?;
+    let kin = Kinematics {
+        wing,
+        elements,
+        gait: case.gait.clone(),
+        body: case.body,
+    };
+    let rigid = |g: &Morphing| matches!(g, Morphing::Rigid { .. });
+    let cols = Columns::new(&kin, !(rigid(&case.gait.left) && rigid(&case.gait.right)));
+    if wake.columns != cols.gap.len() + 1 {
+        return Err(ParamError::new(
+            "wake.columns",
+            wake.columns as f64,
+            format!(
+                "{} (the UVLM lattice's columns of this case)",
+                cols.gap.len() + 1
+            ),
+        )
+        .into());
+    }
+    // Element i spans the columns from its first panel's left edge to its last panel's right.
+    let mut edge_cols: Vec<usize> = cols.element_panels.iter().map(|p| p[0].0).collect();
+    edge_cols.push(
+        cols.element_panels
+            .last()
+            .and_then(|p| p.last())
+            .map_or(0, |q| q.0 + 1),
+    );
+    let k = case.wake.shed_interval.max(1);
+    let mut out = Wake::new(edge_cols.len());
+    out.ring_circulation = wake.ring_circulation;
+    for r in (0..wake.rows()).filter(|&r| wake.shed_step[r].is_multiple_of(k)) {
+        let row: Vec<V3> = edge_cols.iter().map(|&j| wake.row(r)[j]).collect();
+        let g = wake.row_circulation(r);
+        let gamma: Vec<f64> = cols
+            .element_panels
+            .iter()
+            .map(|ps| ps.iter().map(|&(q, w)| w * g[q]).sum())
+            .collect();
+        out.shed(wake.shed_step[r], &row, &gamma);
+        if let Some(nodes) = wake.nodes.get(r) {
+            let mut nodes = nodes.clone();
+            nodes.owner = edge_cols.iter().map(|&j| nodes.owner[j]).collect();
+            out.nodes.push(nodes);
+        }
+    }
+    Ok(out)
+}
+
 /// Moves the free wake over one step (module docs).
 #[allow(clippy::too_many_arguments)]
 fn move_wake(
@@ -906,6 +1029,7 @@ fn move_wake(
     edge_g: &[f64],
     (step, first_free_row, mirror, h): (usize, usize, bool, f64),
     segs: &mut Segments,
+    far: &mut FarWakeState,
 ) -> Result<(), SimError> {
     let dt = case.solver.time_step;
     let limit = 100.0 * (case.body.speed + kin_speed_bound(lat));
@@ -946,6 +1070,33 @@ fn move_wake(
         }
         Some(method) => {
             let t0 = step as f64 * dt;
+            let stepper = WakeStepper {
+                kin,
+                params: &case.wake,
+                mirror,
+                time_step: dt,
+                speed: case.body.speed,
+                body_path: None,
+            };
+            if let Some(split) = stepper.far_split(wake, step, 1) {
+                let mut stage = |c: f64| {
+                    (c != 0.0)
+                        .then(|| lattice_at(kin, params, t0 + c * dt, dt, h))
+                        .transpose()
+                };
+                wake_motion::step_split(
+                    wake,
+                    case,
+                    split,
+                    (step, first_free_row, mirror),
+                    (lat, edge_g),
+                    &mut stage,
+                    &check,
+                    far,
+                )?;
+                return Ok(());
+            }
+            far.clear();
             wake.step_runge_kutta(method, dt, first_free_row, None, |w, c| {
                 let t = t0 + c * dt;
                 let stage = if c == 0.0 {
