@@ -9,8 +9,8 @@
 //!    `crates/wakegait-core/tests/validation_uvlm_ptera.rs`), min of 5 warm runs.
 //! 2. The paper case's three wings (built-in case file) with the lifting line and the UVLM
 //!    (4 chordwise panels, 40 elements, 100 steps per cycle, 3 cycles, the case's free wake):
-//!    wall time per case, mean lift, thrust, power, η = T̄U/P̄, L̄/P̄ over the last cycle; the
-//!    UVLM refuses the three-axes wings (hand wing swept back, `uvlm::check_gait`).
+//!    wall time per case, mean lift, thrust, power, η = T̄U/P̄, L̄/P̄ over the last cycle (the
+//!    three-axes wings with the UVLM's ruled hand-wing membrane, uvlm.rs "Hand-wing membrane").
 
 use std::time::Instant;
 use wakegait_core::aero::AeroModel;
@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let t0 = Instant::now();
             let r = match simulate(&p, &mut |_| {}) {
                 Ok(r) => r,
-                // The three-axes presets sweep the hand wing back (uvlm::check_gait).
+                // A gait the model cannot represent (uvlm::check_gait) or a failed run.
                 Err(e) => {
                     println!("{model} {:26} refused: {e}", c.name);
                     continue;

@@ -30,13 +30,47 @@
 //! columns + 1 points per row, not n + 1. Per blade element the outputs take the
 //! width-weighted trailing rings of its panels.
 //!
-//! A hand wing **swept back** (ψ > 0 at some phase) turns its root trailing edge inboard of
-//! the wrist, across the arm wing: the two segments' surfaces overlap and intersect, and a
-//! lattice on intersecting surfaces is singular (collocation points pass through the other
-//! segment's vortex legs; measured: the smallest singular value of the influence matrix falls
-//! from ≈ 5 to 4·10⁻⁴ on the three-axes paper case at 40 × 4 panels, with a Vatistas core of
-//! 0.03 c̄ on the bound rings as well). [`check_gait`] refuses such a gait rather than answer
-//! wrongly.
+//! **Hand-wing membrane** (DESIGN.md §5b). The kinematics (DESIGN.md §4) turn the hand wing
+//! as a rigid plate about the wrist's leading-edge point: sweep ψ rotates its root chord about
+//! the wrist, and feathering about each segment's own spar gives the two segments' wrist
+//! chords different directions once the wing folds. As a plate the swept hand wing would cross
+//! the arm wing (its root trailing edge lies c sin ψ = 75 mm inboard of the wrist at ψ = 30°,
+//! 87 % of its trailing edge inboard of the wrist section): a lattice on intersecting surfaces
+//! is singular (smallest singular value 4·10⁻⁴ on the three-axes paper case at 40 × 4). A
+//! wing membrane cannot do that: it is one sheet, continuous along the wrist section. The
+//! UVLM therefore panels the hand wing as a **ruled membrane**: each hand section keeps its
+//! leading-edge point and chord length from the pose, and its chord runs parallel to the arm
+//! wing's wrist chord, `TE = LE + c d_w` (d_w the unit chord of the wrist section in the arm
+//! wing's pose, same wing). The membrane meets the arm wing along the whole wrist chord, never
+//! folds back over it, and a swept hand wing becomes a swept wing with chords parallel to the
+//! wrist's (the hand's strips keep cos ψ of their width); with ψ = 0 and no feathering the two
+//! surfaces coincide. The rule applies to three-axes gaits (the only ones that sweep or
+//! feather a folding wing; other gaits keep the pose's surface bit for bit) and
+//! `tests/validation_uvlm_geometry.rs` checks it: the cycle-mean loads are continuous in ψ
+//! through 0 (differences halve with ψ), and the lattice stays regular. [`check_gait`] takes
+//! |ψ| ≤ 60° (half the strip width). The lifting line keeps the pose's own section frames, so
+//! on a swept or feathered folding hand wing the two models also differ in geometry.
+//!
+//! **Bound cores.** [`BoundCore::PanelChordFraction`] (the default) caps each edge's core
+//! radius at half the narrowest active strip it borders, min(r_c, w/2): a core wider than its
+//! strip flattens the strip's own influence (the 4.5 mm default on the 0.5 mm cosine tip
+//! strips of 40 elements, and on the body strips where the two roots' trailing edges meet,
+//! left smallest singular values of 2.6·10⁻³ and 7·10⁻⁵). The newest wake row's spanwise
+//! edges on the trailing legs take the legs' radius, so the two still cancel. With the cap
+//! and the membrane the three-axes paper case at 40 × 4 has smallest singular value 1.29
+//! over the cycle (condition ≤ 6.9·10²; the one-axis case 5.66). An explicit
+//! [`BoundCore::Model`] is used as given.
+//!
+//! **Known limit: the two wings meet under the body.** With the three-axes preset's 20°
+//! feathering about the leading-edge spar, the folded hand wings' trailing edges pass the
+//! symmetry plane at the bottom of the downstroke (phase ≈ 65°–95°: the right tip's
+//! collocation points reach y = +15 mm): the left and right wings pass through each other, a
+//! property of the kinematics, not of the lattice. The UVLM's loads show it (single-step
+//! force jumps of the order of the peak force at 40 × 4); the lifting line, which sees only
+//! the quarter-chord line, does not. Measured on the preset without sweep at 20 × 2 panels,
+//! prescribed wake, T/50: the largest step change of |F| is 0.88 N (peak 0.71 N) with the
+//! leading-edge spar, 0.05 N (peak 0.11 N) with the pitch axis at ¼ chord
+//! (`wing.pitch_axis = 0.25`), whose trailing edges stay apart.
 //!
 //! Ring and edge conventions are the wake's ([`crate::wake`]): ring (p, i) is traversed
 //! `front[i+1] → front[i] → back[i] → back[i+1]`, so G > 0 puts the bound vortex along −e_s and
@@ -56,7 +90,7 @@
 //! with its core model and core growth), summed through
 //! [`crate::biot_savart::induced_velocity_with`]. The influence matrix is built from the
 //! scalar kernel [`crate::biot_savart::segment_velocity`] of each edge (with
-//! [`UvlmParams::bound_core`], default Vatistas 0.12 c̄/m), LU-factorized (nalgebra) once per step, or once per run when
+//! [`UvlmParams::bound_core`], default Vatistas 0.12 c̄/m capped per edge), LU-factorized (nalgebra) once per step, or once per run when
 //! the lattice is the same relative to the body at every step (a rigid wing moving rigidly).
 //!
 //! **Kutta condition and wake.** Every step the trailing-edge ring's circulation is shed:
@@ -151,7 +185,8 @@ impl TrailingLeg {
 /// The bound rings' vortex core.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BoundCore {
-    /// Vatistas n = 2 with radius `fraction` × c̄/m, a fraction of the mean panel chord (the
+    /// Vatistas n = 2 with radius `fraction` × c̄/m, a fraction of the mean panel chord, capped
+    /// per edge at half the narrowest strip it borders (module docs, "Bound cores"; the
     /// default 0.12 is PteraSoftware's 0.03 c̄ at its m = 4, and shrinks with refinement so
     /// that the lattice converges to the singular kernel's limit). A finite core keeps the lattice regular when a collocation point comes
     /// close to another segment's legs or to the newest wake row, which happens on folding
@@ -167,7 +202,17 @@ impl BoundCore {
     /// Vatistas n = 2 of 0.12 c̄/m.
     pub const DEFAULT: BoundCore = BoundCore::PanelChordFraction(0.12);
 
-    /// The core model for a wing of mean chord `mean_chord` \[m\] with `m` chordwise panels.
+    /// The base core model and whether its radius is capped per edge at half the strip
+    /// width (module docs, "Bound cores"; [`BoundCore::PanelChordFraction`] only).
+    fn resolve(self, mean_chord: f64, m: usize) -> (CoreModel, bool) {
+        (
+            self.model(mean_chord, m),
+            matches!(self, BoundCore::PanelChordFraction(_)),
+        )
+    }
+
+    /// The core model (before the per-edge cap) for a wing of mean chord `mean_chord` \[m\]
+    /// with `m` chordwise panels.
     pub fn model(self, mean_chord: f64, m: usize) -> CoreModel {
         match self {
             BoundCore::PanelChordFraction(f) => CoreModel::Vatistas {
@@ -223,6 +268,10 @@ struct Lattice {
     /// Unique edges: (a, b) vertex indices; spanwise first ((m+1) n), then streamwise
     /// (m (n+1)).
     edges: Vec<(usize, usize)>,
+    /// Per strip (len n): an inactive gap between two segments at a wrist.
+    gap: Vec<bool>,
+    /// The bound core of every edge (module docs, "Bound cores").
+    cores: Vec<CoreModel>,
 }
 
 impl Lattice {
@@ -260,12 +309,16 @@ impl Lattice {
     }
 
     /// The edges as segments with circulations `gamma` (zero ones skipped if `skip_zero`).
+    /// (With their bound cores' radii, if any.)
     fn segments(&self, gamma: &[f64], out: &mut Segments) {
         out.clear();
         for (e, &(a, b)) in self.edges.iter().enumerate() {
             if gamma[e] != 0.0 {
                 let (pa, pb) = (self.vertex[a], self.vertex[b]);
                 out.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], gamma[e]);
+                if let Some(r) = self.cores[e].radius() {
+                    out.core_radius.push(r);
+                }
             }
         }
     }
@@ -282,13 +335,71 @@ impl Lattice {
         &self.vertex[self.m * (self.n + 1)..]
     }
 
-    /// Influence matrix a_{c,k} (row c = collocation, column k = ring).
-    fn influence(&self, core: CoreModel) -> DMatrix<f64> {
+    /// Width of strip i at vertex row r \[m\] (distance between its two columns).
+    fn strip_width(&self, r: usize, i: usize) -> f64 {
+        let cols = self.n + 1;
+        (self.vertex[r * cols + i + 1] - self.vertex[r * cols + i]).norm()
+    }
+
+    /// The bound core of every edge (module docs, "Bound cores"): `core` of radius r_c
+    /// (uncapped if `capped` is false), else with the radius capped at half the narrowest
+    /// active strip the edge borders: min(r_c, w/2).
+    fn edge_cores(&self, core: CoreModel, capped: bool) -> Vec<CoreModel> {
+        let ne = self.edges.len();
+        if !capped {
+            return vec![core; ne];
+        }
+        let (m, n) = (self.m, self.n);
+        let cap = |rc: f64, w: f64| -> f64 { if w > 0.0 { rc.min(0.5 * w) } else { rc } };
+        let radius_of = |rc: f64, e: usize| -> f64 {
+            if e < (m + 1) * n {
+                let (r, i) = (e / n, e % n);
+                if self.gap[i] {
+                    rc
+                } else {
+                    cap(rc, self.strip_width(r, i))
+                }
+            } else {
+                let k = e - (m + 1) * n;
+                let (r, j) = (k / (n + 1), k % (n + 1));
+                let mut out = rc;
+                for i in [j.wrapping_sub(1), j] {
+                    if i < n && !self.gap[i] {
+                        out = cap(out, self.strip_width(r, i).min(self.strip_width(r + 1, i)));
+                    }
+                }
+                out
+            }
+        };
+        (0..ne)
+            .map(|e| match core {
+                CoreModel::Vatistas { radius } => CoreModel::Vatistas {
+                    radius: radius_of(radius, e),
+                },
+                CoreModel::LambOseen { radius } => CoreModel::LambOseen {
+                    radius: radius_of(radius, e),
+                },
+                other => other,
+            })
+            .collect()
+    }
+
+    /// The core radius of the trailing ring's rear leg of strip i (the newest wake row's
+    /// spanwise edge is evaluated with it, so that the two cancel in a steady state), or
+    /// `None` for a core-free kernel.
+    fn trailing_core_radius(&self, i: usize) -> Option<f64> {
+        self.cores[self.spanwise(self.m, i)].radius()
+    }
+
+    /// Influence matrix a_{c,k} (row c = collocation, column k = ring), with the edges'
+    /// bound cores.
+    fn influence(&self) -> DMatrix<f64> {
         let (m, n) = (self.m, self.n);
         let nc = m * n;
         // Normal velocity at every collocation point of every unit edge.
         let ne = self.edges.len();
         let mut w = vec![0.0; ne * nc];
+        let cores = &self.cores;
         for (e, &(a, b)) in self.edges.iter().enumerate() {
             let (pa, pb) = (self.vertex[a], self.vertex[b]);
             for c in 0..nc {
@@ -298,7 +409,7 @@ impl Lattice {
                     [pb.x, pb.y, pb.z],
                     1.0,
                     [p.x, p.y, p.z],
-                    core,
+                    cores[e],
                 );
                 w[e * nc + c] = V3::new(u[0], u[1], u[2]).dot(&self.normal[c]);
             }
@@ -401,6 +512,8 @@ fn lattice(
         normal,
         area,
         edges,
+        gap: vec![false; n],
+        cores: Vec::new(),
     }
 }
 
@@ -430,6 +543,54 @@ fn remove_row_edges(segs: &mut Segments, row: &[V3]) -> usize {
     removed
 }
 
+/// Whether the hand wing's membrane differs from the pose's own surface (module docs,
+/// "Hand-wing membrane"): a three-axes gait that sweeps or feathers.
+fn hand_membrane(kin: &Kinematics) -> bool {
+    let zero = crate::kinematics::FourierSeries::default();
+    let ruled =
+        |m: &Morphing| matches!(m, Morphing::ThreeAxes(f) if f.sweep != zero || f.pitch != zero);
+    ruled(&kin.gait.left) || ruled(&kin.gait.right)
+}
+
+/// The membrane's edge sections at time `t` (module docs, "Hand-wing membrane"): the pose's
+/// edges, and if `ruled`, every distal edge's trailing edge moved to `LE + c d_w`, with c the
+/// section's chord and d_w the unit chord of the same wing's wrist section in the arm wing's
+/// pose (the [`Columns`] column of the proximal segment at r = l_p).
+fn membrane_state(
+    kin: &Kinematics,
+    ruled: bool,
+    t: f64,
+    out: &mut WingState,
+) -> Result<(), NumericalError> {
+    kin.evaluate_detail(t, Detail::Full, out)?;
+    if !ruled {
+        return Ok(());
+    }
+    let lp = kin.wing.params.proximal_span;
+    let edges = &kin.elements.edges;
+    let wrist_chord = |side: crate::geometry::Side| -> Option<V3> {
+        let j = edges.iter().position(|s| {
+            s.segment == Segment::Proximal && s.side == side && (s.r - lp).abs() <= 1e-12 * lp
+        })?;
+        (out.edge_trailing[j] - out.edge_leading[j]).try_normalize(0.0)
+    };
+    let chords = [
+        wrist_chord(crate::geometry::Side::Left),
+        wrist_chord(crate::geometry::Side::Right),
+    ];
+    for (j, sec) in edges.iter().enumerate() {
+        if sec.segment != Segment::Distal {
+            continue;
+        }
+        let k = usize::from(sec.side != crate::geometry::Side::Left);
+        if let Some(d) = chords[k] {
+            let c = (out.edge_trailing[j] - out.edge_leading[j]).norm();
+            out.edge_trailing[j] = out.edge_leading[j] + d * c;
+        }
+    }
+    Ok(())
+}
+
 /// The lattice at time `t` with the velocities of [`UvlmParams::motion_velocity`].
 fn lattice_at(
     kin: &Kinematics,
@@ -443,19 +604,39 @@ fn lattice_at(
         WingState::default(),
         WingState::default(),
     );
+    let ruled = hand_membrane(kin);
     let m = params.chordwise_panels;
-    kin.evaluate_detail(t, Detail::Full, &mut ws)?;
-    Ok(match params.motion_velocity {
+    membrane_state(kin, ruled, t, &mut ws)?;
+    let mut lat = match params.motion_velocity {
         MotionVelocity::Exact => {
-            kin.evaluate_detail(t + h, Detail::Full, &mut wp)?;
-            kin.evaluate_detail(t - h, Detail::Full, &mut wm)?;
+            membrane_state(kin, ruled, t + h, &mut wp)?;
+            membrane_state(kin, ruled, t - h, &mut wm)?;
             lattice(m, (&ws, &wp, &wm), 2.0 * h, params.trailing_leg, dt)
         }
         MotionVelocity::BackwardDifference => {
-            kin.evaluate_detail(t - dt, Detail::Full, &mut wm)?;
+            membrane_state(kin, ruled, t - dt, &mut wm)?;
             lattice(m, (&ws, &ws, &wm), dt, params.trailing_leg, dt)
         }
-    })
+    };
+    // A gap strip joins the two poses of one wrist section ([`Columns`]): two columns of
+    // different segments at the same arc length (a rigid wing's element across the wrist
+    // spans a nonzero width).
+    let tol = 1e-9 * kin.wing.params.span;
+    lat.gap = kin
+        .elements
+        .edges
+        .windows(2)
+        .map(|w| {
+            w[0].segment != w[1].segment
+                && w[0].side == w[1].side
+                && w[0].segment != Segment::Body
+                && w[1].segment != Segment::Body
+                && (w[0].r - w[1].r).abs() <= tol
+        })
+        .collect();
+    let (base, capped) = params.bound_core.resolve(kin.wing.params.mean_chord, m);
+    lat.cores = lat.edge_cores(base, capped);
+    Ok(lat)
 }
 
 /// The lattice's spanwise columns (module docs, "Morphing wings"): the blade-element edges,
@@ -532,32 +713,81 @@ impl Columns {
 /// Phase samples per cycle of [`check_gait`]'s sweep scan.
 const SWEEP_SAMPLES: usize = 720;
 
-/// The gaits the UVLM can represent (module docs, "Morphing wings"): a gait whose hand wing is
-/// swept back (ψ > 0) at any phase makes the segments' surfaces intersect, and is refused with
-/// a [`ParamError`] naming `gait.shape.sweep`, its largest value in degrees and the allowed
-/// range. The sweep is scanned at 720 phases per cycle on both wings.
+/// Largest distal sweep |ψ| the UVLM's membrane rule takes \[rad\] (module docs, "Swept hand
+/// wings": the hand wing's strips keep cos ψ of their width, half of it at 60°).
+pub const MAX_SWEEP: f64 = std::f64::consts::FRAC_PI_3;
+
+/// The gaits the UVLM can represent (module docs, "Swept hand wings"): the distal sweep must
+/// stay within ±[`MAX_SWEEP`] over the cycle, else a [`ParamError`] naming
+/// `gait.shape.sweep`, its largest magnitude in degrees and the allowed range. The sweep is
+/// scanned at 720 phases per cycle on both wings.
 pub fn check_gait(gait: &crate::kinematics::GaitParams) -> Result<(), ParamError> {
     let omega = 2.0 * std::f64::consts::PI * gait.frequency;
-    let mut max_sweep = f64::NEG_INFINITY;
+    let mut max_sweep = 0.0_f64;
     for k in 0..SWEEP_SAMPLES {
         let phase = 2.0 * std::f64::consts::PI * k as f64 / SWEEP_SAMPLES as f64;
         for wing in [&gait.left, &gait.right] {
             // A gait that cannot be evaluated is reported by the simulation itself.
-            if let Ok(q) = wing.shape(phase, omega) {
-                max_sweep = max_sweep.max(q.sweep);
+            if let Ok(q) = wing.shape(phase, omega)
+                && q.sweep.abs() > max_sweep.abs()
+            {
+                max_sweep = q.sweep;
             }
         }
     }
-    if max_sweep > 1e-9 {
+    if max_sweep.abs() > MAX_SWEEP {
         return Err(ParamError::new(
             "gait.shape.sweep",
             max_sweep.to_degrees(),
-            "at most 0 deg over the cycle with aero.model = \"uvlm\" (a hand wing swept back \
-             crosses the arm wing: the vortex lattice on intersecting surfaces is singular)"
-                .to_string(),
+            format!(
+                "within ±{:.0} deg over the cycle with aero.model = \"uvlm\" (its hand-wing \
+                 membrane keeps cos(sweep) of its span, uvlm.rs \"Swept hand wings\")",
+                MAX_SWEEP.to_degrees()
+            ),
         ));
     }
     Ok(())
+}
+
+/// The lattice's columns and active rings of a case, as [`simulate`] builds them.
+fn case_columns(case: &CaseParams) -> Result<(Columns, Vec<usize>), SimError> {
+    let wing = Wing::new(case.wing)?;
+    let elements =
+        BladeElements::with_spacing(&wing, case.solver.elements, case.aero.spanwise_spacing)?;
+    let kin = Kinematics {
+        wing,
+        elements,
+        gait: case.gait.clone(),
+        body: case.body,
+    };
+    let rigid = |g: &Morphing| matches!(g, Morphing::Rigid { .. });
+    let cols = Columns::new(&kin, !(rigid(&case.gait.left) && rigid(&case.gait.right)));
+    let np = cols.gap.len();
+    let m = match case.aero.model {
+        crate::aero::AeroModel::Uvlm(p) => p.chordwise_panels,
+        _ => DEFAULT_CHORDWISE_PANELS,
+    };
+    let active = (0..m * np).filter(|&k| !cols.gap[k % np]).collect();
+    Ok((cols, active))
+}
+
+/// The smallest and largest singular values of the UVLM's influence matrix (active rings)
+/// of `case` at time `t` \[1/m\] with the parameters `params` (a diagnostic of the lattice's
+/// regularity: intersecting or folded-through surfaces make the smallest one fall by orders
+/// of magnitude; module docs, "Swept hand wings").
+pub fn influence_singular_values(
+    case: &CaseParams,
+    params: &UvlmParams,
+    t: f64,
+) -> Result<(f64, f64), SimError> {
+    let mut case = case.clone();
+    case.aero.model = crate::aero::AeroModel::Uvlm(*params);
+    let (cols, active) = case_columns(&case)?;
+    let dt = case.solver.time_step;
+    let lat = lattice_at(&cols.kin, params, t, dt, 1e-4 * dt)?;
+    let a = lat.influence().select_rows(&active).select_columns(&active);
+    let sv = a.singular_values();
+    Ok((sv.min(), sv.max()))
 }
 
 fn to_points(p: &[V3]) -> Points {
@@ -697,7 +927,7 @@ pub fn simulate(
                 .zip(&rel_prev)
                 .all(|(a, b)| (a - b).amax() <= 1e-12 * case.wing.span);
         if !same || lu.is_none() {
-            let a = lat.influence(bound_core);
+            let a = lat.influence();
             lu = Some(if all_active {
                 a.lu()
             } else {
@@ -723,6 +953,9 @@ pub fn simulate(
             for i in 0..np {
                 let (a, b) = (row[i], row[i + 1]);
                 te.push([a.x, a.y, a.z], [b.x, b.y, b.z], -g_prev[(m - 1) * np + i]);
+                if let Some(r) = lat.trailing_core_radius(i) {
+                    te.core_radius.push(r);
+                }
             }
             debug_assert!(newest <= np);
             for (u, v) in u_wake.iter_mut().zip(sum_at(&te, &targets, &bound_opts)) {

@@ -5,9 +5,10 @@
 //! Reference: Helmbold's lifting-surface slope C_Lα = 2π AR/(2 + √(AR² + 4)), which the
 //! vortex lattice is known to reproduce within a few per cent for rectangular wings (Katz &
 //! Plotkin §12.3). Tolerance 4 %: the residual starting-vortex downwash (≈ 1–2 % at 6.7 c)
-//! plus Helmbold's own approximation and the bound core (measured: +3.0 % at AR 2.27 with the
-//! default Vatistas core of 0.12 c̄/m, +0.5 % with the singular kernel: the 4.5 mm core is
-//! wider than the 2 mm cosine tip panels at 20 elements). At AR 8 the same run
+//! plus Helmbold's own approximation and the bound core (measured: −0.35 % at AR 2.27 with the
+//! default Vatistas core of 0.12 c̄/m capped per edge at half its strip's width, uvlm.rs
+//! "Bound cores"; +3.0 % uncapped, where the 4.5 mm core is wider than the 2 mm cosine tip
+//! panels at 20 elements; +0.5 % with the singular kernel). At AR 8 the same run
 //! gives −6.9 %: after 6.7 chords the wake is only 0.8 spans long, not yet steady, so the test
 //! keeps AR 2.27 (2.9 spans of wake); a longer run at higher AR is left to do. And the convergence in chordwise panels: successive
 //! differences of C_L for m = 1, 2, 4, 8 shrink (measured: 0.46 %, 0.30 %, 0.24 % of C_L at

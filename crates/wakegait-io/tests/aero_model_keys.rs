@@ -88,26 +88,28 @@ fn bad_values_name_the_field_and_range() {
 }
 
 #[test]
-fn uvlm_takes_folding_gaits_and_refuses_a_hand_wing_swept_back() {
-    // Folding gaits (the wrist split into two flat panels, uvlm.rs "Morphing wings") are
-    // accepted; the three-axes preset sweeps the hand wing back through the arm wing, where
-    // the lattice is singular, and is an input error naming the sweep and the allowed range.
+fn uvlm_takes_folding_and_swept_gaits_and_refuses_an_extreme_sweep() {
+    // Folding gaits (the wrist split into two flat panels) and the three-axes preset (hand
+    // wing swept back up to 30 deg: the ruled membrane, uvlm.rs "Hand-wing membrane") are
+    // accepted; a sweep beyond 60 deg is an input error naming the sweep and the range.
     let with = |morphing: &str| {
         case("model = \"uvlm\"", "", "prescribed").replace(
             "morphing = \"rigid\"",
             &format!("morphing = \"{morphing}\""),
         )
     };
-    for morphing in ["one-axis", "kinetic-sculpture"] {
+    for morphing in ["one-axis", "kinetic-sculpture", "three-axes"] {
         let cases = parse_cases(&with(morphing)).unwrap_or_else(|e| panic!("{morphing}: {e}"));
         assert!(matches!(cases[0].params.aero.model, AeroModel::Uvlm(_)));
     }
-    let err = parse_cases(&with("three-axes")).unwrap_err().to_string();
+    let extreme =
+        with("three-axes").replace("[solver]", "[gait.shape.sweep]\nmean = 70.0\n[solver]");
+    let err = parse_cases(&extreme).unwrap_err().to_string();
     assert!(
-        err.contains("gait.shape.sweep") && err.contains("three-axes") && err.contains("at most 0"),
+        err.contains("gait.shape.sweep")
+            && err.contains("three-axes")
+            && err.contains("70.000")
+            && err.contains("within ±60 deg"),
         "{err}"
     );
-    // A three-axes gait whose sweep never turns back is accepted.
-    let flat = with("three-axes").replace("[solver]", "[gait.shape.sweep]\nmean = -5.0\n[solver]");
-    parse_cases(&flat).unwrap_or_else(|e| panic!("{e}"));
 }

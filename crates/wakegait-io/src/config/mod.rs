@@ -350,7 +350,7 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
         1.0 / gait.frequency,
     )?;
     let mode = wake.mode;
-    // The UVLM refuses a hand wing swept back (its surface crosses the arm wing's; the rule is
+    // The UVLM's hand-wing membrane takes |sweep| <= 60 deg (the rule is
     // wakegait_core::uvlm::check_gait's, README "UVLM").
     if matches!(model, AeroModel::Uvlm(_)) {
         wakegait_core::uvlm::check_gait(&gait).map_err(|e| {
