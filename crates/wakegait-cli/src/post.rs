@@ -13,6 +13,7 @@
 
 use std::path::Path;
 
+use wakegait_core::aero::AeroModel;
 use wakegait_core::biot_savart::{Points, Precision, Segments, SumOptions, induced_velocity_with};
 use wakegait_core::field::isosurface::{TriMesh, marching_cubes};
 use wakegait_core::field::{
@@ -136,8 +137,24 @@ fn arr(v: &V3) -> [f64; 3] {
 /// All segments of wing + wake at a snapshot, with the cores the velocity used (grown with
 /// age), and the field parameters of the figures (the core's defaults: Gaussian filaments,
 /// σ = each segment's own core, default cutoff and floor; [`Snapshot::lattice`]).
+/// The UVLM's wake of a morphing wing has one column per lattice column (two at each wrist,
+/// uvlm.rs "Morphing wings"), not one per blade-element edge: it cannot be joined to the
+/// blade elements' bound lattice, so its fields are the wake's alone (the bound vorticity on
+/// the wing is left out of the figures).
 fn lattice(s: &Snapshot, case: &Case) -> (Segments, FieldParams) {
-    s.lattice(&case.params.wake, case.params.solver.time_step)
+    let (p, dt) = (&case.params.wake, case.params.solver.time_step);
+    if s.wake.columns == s.wing.edge_quarter_chord.len() {
+        return s.lattice(p, dt);
+    }
+    let mut segments = Segments::default();
+    match (&p.core_growth, p.core.radius()) {
+        (Some(growth), Some(r0)) => {
+            s.wake
+                .segments_at_time(None, growth, r0, s.step as f64 * dt, dt, &mut segments)
+        }
+        _ => s.wake.segments(None, &mut segments),
+    }
+    (segments, FieldParams::for_core(p.core))
 }
 
 /// Gait cycles of wake behind the wing that the iso-surface figures frame (the seed's Fig. 4
@@ -554,6 +571,19 @@ pub fn post_process(
             }),
             ..Default::default()
         };
+        // Under the UVLM, its chordwise panels (on the hand-wing membrane, uvlm.rs).
+        if matches!(case.params.aero.model, AeroModel::Uvlm(_)) {
+            let lines = wakegait_core::uvlm::panel_lines(&case.params, s.t)
+                .map_err(Failure::step("UVLM panels"))?;
+            scene.polylines = lines
+                .into_iter()
+                .map(|points| Polyline {
+                    points,
+                    color: [30, 30, 30],
+                    width_px: 1.0,
+                })
+                .collect();
+        }
         scene.fit_camera(-150.0, 35.0);
         wing_views.push(render_scene(&scene).map_err(Failure::figure("wing view"))?);
         titles.push(ph.label.clone());

@@ -790,6 +790,41 @@ pub fn influence_singular_values(
     Ok((sv.min(), sv.max()))
 }
 
+/// The UVLM's panels of `case` at time `t` as polylines \[m\] (what the wing figures draw):
+/// the spanwise lines at the panel boundaries f = p/m, p = 0..=m, of the membrane (module
+/// docs, "Hand-wing membrane"), broken at the wrist gaps, and every column's chord line.
+pub fn panel_lines(case: &CaseParams, t: f64) -> Result<Vec<Vec<[f64; 3]>>, SimError> {
+    let (cols, _) = case_columns(case)?;
+    let m = match case.aero.model {
+        crate::aero::AeroModel::Uvlm(p) => p.chordwise_panels,
+        _ => DEFAULT_CHORDWISE_PANELS,
+    };
+    let mut ws = WingState::default();
+    membrane_state(&cols.kin, hand_membrane(&cols.kin), t, &mut ws)?;
+    let at = |f: f64, j: usize| -> [f64; 3] {
+        let p = ws.edge_leading[j] + (ws.edge_trailing[j] - ws.edge_leading[j]) * f;
+        [p.x, p.y, p.z]
+    };
+    let ncol = ws.edge_leading.len();
+    let mut out = Vec::new();
+    for p in 0..=m {
+        let f = p as f64 / m as f64;
+        let mut line = vec![at(f, 0)];
+        for (i, &gap) in cols.gap.iter().enumerate() {
+            if gap {
+                out.push(std::mem::take(&mut line));
+            }
+            line.push(at(f, i + 1));
+        }
+        out.push(line);
+    }
+    for j in 0..ncol {
+        out.push(vec![at(0.0, j), at(1.0, j)]);
+    }
+    out.retain(|l| l.len() >= 2);
+    Ok(out)
+}
+
 fn to_points(p: &[V3]) -> Points {
     let mut out = Points::with_capacity(p.len());
     for q in p {
