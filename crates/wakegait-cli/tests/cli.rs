@@ -450,3 +450,36 @@ fn figures_and_vtk_files_of_a_run_are_valid() {
     // 5 snapshots (steps 0, 10, …, 40) × wing + wake, plus 4 iso-levels × 3 phases.
     assert!(polys >= 10 + 12, "{polys} .vtp files");
 }
+
+/// The UVLM on the three-axes preset (ruled hand-wing membrane, a wake with two columns per
+/// wrist) runs through the whole output chain, figures included (the field lattice used to
+/// index the wrist columns as blade-element columns and panic).
+#[test]
+fn uvlm_three_axes_run_writes_its_figures() {
+    let toml = r#"
+name = "uvlm3"
+[gait]
+morphing = "three-axes"
+[solver]
+elements = 8
+steps_per_cycle = 12
+cycles = 1
+[aero]
+model = "uvlm"
+chordwise_panels = 2
+[wake]
+mode = "prescribed"
+[output]
+figures = true
+vtk = false
+"#;
+    let (o, out) = run_case("uvlm3", toml);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let figs = out.join("uvlm3").join("figures");
+    for f in ["wing_gamma.png", "forces.png"] {
+        let len = std::fs::metadata(figs.join(f))
+            .map(|m| m.len())
+            .unwrap_or(0);
+        assert!(len > 1000, "{f}: {len} bytes");
+    }
+}
