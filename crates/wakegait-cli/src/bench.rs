@@ -9,14 +9,14 @@
 //! row every 2 steps; frozen old wake) and one design-sized evaluation with a prescribed wake.
 
 use wakegait_core::biot_savart::{
-    CoreModel, Points, Precision, Segments, SumOptions, induced_velocity_direct_on,
+    CoreModel, Points, Precision, Segments, SumMethod, SumOptions, induced_velocity_direct_on,
     induced_velocity_with,
 };
 use wakegait_core::fixtures::wake_sheet_case;
 use wakegait_core::fixtures::{best_of, kernel_throughput_case};
 use wakegait_core::simd;
 use wakegait_core::simulation::simulate;
-use wakegait_core::treecode::{Summation, TreecodeParams};
+use wakegait_core::treecode::{AutoThresholds, Summation, TreecodeParams};
 use wakegait_io::config;
 
 use crate::Failure;
@@ -79,9 +79,110 @@ fn time_case(text: &str, reps: usize) -> Result<f64, Failure> {
     }
 }
 
-pub fn bench(quick: bool) -> Result<(), Failure> {
+/// The break-even of `Summation::Auto` on the SIMD path in use: on a wake sheet moving itself
+/// (`wake_sheet_case(41, rows)`, targets = the segments' start points, Lamb–Oseen r_c = 1 cm,
+/// all threads), the time of the f64 and f32 direct sums and of the default treecode at
+/// growing size, and the interaction counts where the tree becomes faster (log-log
+/// interpolation between the two sizes that bracket it), next to the table `Auto` uses
+/// (`AutoThresholds::for_path`). The tree runs on the process's path: force another with
+/// `WAKEGAIT_SIMD`.
+fn auto_thresholds(quick: bool) {
+    let path = simd::simd_path();
+    let core = CoreModel::LambOseen { radius: 0.01 };
+    let rows_list: &[usize] = if quick {
+        &[4, 8, 16, 32, 64, 128]
+    } else {
+        &[3, 4, 6, 8, 11, 16, 23, 32, 45, 64, 90, 128, 180]
+    };
+    let reps = if quick { 3 } else { 7 };
+    // (interactions, direct f64 / tree, direct f32 / tree)
+    let mut ratios = Vec::new();
+    for &rows in rows_list {
+        let segs = wake_sheet_case(41, rows);
+        let mut targets = Points::default();
+        for s in 0..segs.len() {
+            targets.push([segs.ax[s], segs.ay[s], segs.az[s]]);
+        }
+        let mut out = vec![[0.0; 3]; targets.len()];
+        let mut time = |summation, precision| {
+            best_of(reps, || {
+                sum(&segs, &targets, core, summation, precision, &mut out)
+            })
+        };
+        let d64 = time(Summation::Direct, Precision::F64);
+        let d32 = time(Summation::Direct, Precision::F32);
+        let tree = time(
+            Summation::Treecode(TreecodeParams::default()),
+            Precision::F64,
+        );
+        let n = (segs.len() * targets.len()) as f64;
+        ratios.push((n, d64 / tree, d32 / tree));
+        let auto = |precision| {
+            let opts = SumOptions {
+                core,
+                summation: Summation::default(),
+                precision,
+            };
+            match opts.method(segs.len(), targets.len()) {
+                SumMethod::Treecode(_) => "tree",
+                SumMethod::DirectF64 | SumMethod::DirectF32 => "direct",
+            }
+        };
+        row(
+            &format!("Summation::Auto break-even, wake sheet, path {path}"),
+            &format!("{} × {} = {n:.2e} interactions", segs.len(), targets.len()),
+            format!(
+                "direct f64 {:.3} ms, direct f32 {:.3} ms, tree {:.3} ms; direct/tree f64 {:.2}, f32 {:.2}; Auto picks {} (f64), {} (f32)",
+                d64 * 1e3,
+                d32 * 1e3,
+                tree * 1e3,
+                d64 / tree,
+                d32 / tree,
+                auto(Precision::F64),
+                auto(Precision::F32)
+            ),
+        );
+    }
+    let table = AutoThresholds::for_path(path);
+    for (label, pick, used) in [
+        ("f64", 1usize, table.f64_direct),
+        ("f32", 2, table.f32_direct),
+    ] {
+        let ratio = |r: &(f64, f64, f64)| if pick == 1 { r.1 } else { r.2 };
+        let measured = ratios
+            .windows(2)
+            .find(|w| ratio(&w[0]) < 1.0 && ratio(&w[1]) >= 1.0)
+            .map(|w| {
+                let (l0, l1) = (w[0].0.ln(), w[1].0.ln());
+                let (r0, r1) = (ratio(&w[0]).ln(), ratio(&w[1]).ln());
+                format!("{:.2e}", (l0 + (l1 - l0) * (-r0) / (r1 - r0)).exp())
+            })
+            .unwrap_or_else(|| "outside the sizes measured".to_string());
+        row(
+            &format!("Summation::Auto break-even, tree vs direct {label}, path {path}"),
+            "wake sheet, first size where direct/tree ≥ 1",
+            format!(
+                "measured {measured} interactions; table (AutoThresholds::for_path) {used:.0e}"
+            ),
+        );
+    }
+}
+
+pub fn bench(quick: bool, auto_only: bool) -> Result<(), Failure> {
     let reps = if quick { 2 } else { 5 };
     let threads = rayon::current_num_threads();
+    if auto_only {
+        println!(
+            "CPU: {}; SIMD path in use: {}; {threads} threads",
+            simd::cpu_name(),
+            simd::simd_path()
+        );
+        println!();
+        println!("| benchmark | size | result |");
+        println!("|---|---|---|");
+        auto_thresholds(quick);
+        return Ok(());
+    }
 
     // Kernel throughput.
     let (nt, ns) = if quick { (1024, 8192) } else { (4096, 16384) };
@@ -198,6 +299,8 @@ pub fn bench(quick: bool) -> Result<(), Failure> {
             ),
         );
     }
+
+    auto_thresholds(quick);
 
     // One gait cycle without wake.
     // Rosenbrock-W (crate::integrator): one step per output step, O(n²) per stage.

@@ -89,6 +89,10 @@ enum Command {
         /// Quicker, smaller sizes.
         #[arg(long)]
         quick: bool,
+        /// Only the rows that measure `Summation::Auto`'s break-even on the SIMD path in use
+        /// (force a path with WAKEGAIT_SIMD).
+        #[arg(long)]
+        auto_thresholds: bool,
     },
 }
 
@@ -132,7 +136,10 @@ fn main() -> ExitCode {
         }
         Command::Check { case } => check(&case),
         Command::Design { case, out, resume } => design::design(&case, &out, resume),
-        Command::Bench { quick } => bench::bench(quick),
+        Command::Bench {
+            quick,
+            auto_thresholds,
+        } => bench::bench(quick, auto_thresholds),
         Command::Trim {
             case,
             out,

@@ -73,7 +73,7 @@ use crate::kinematics::V3;
 use crate::treecode::Summation;
 pub use rollup::{Rollup, RowNodes, VortexKind, VortexNode};
 
-pub use crate::biot_savart::{F32_AUTO_THRESHOLD_FACTOR, Precision};
+pub use crate::biot_savart::Precision;
 
 /// How the wake moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

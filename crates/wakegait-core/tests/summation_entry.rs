@@ -2,19 +2,23 @@
 //!
 //! What it proves: the method table of `biot_savart::SumOptions` (module docs of
 //! `biot_savart/sum.rs`) holds — Direct × {F64, F32} are the direct kernels, Treecode is the
-//! treecode in either precision, and Auto switches at N·M ≥ min_interactions for F64 and at
-//! N·M ≥ F32_AUTO_THRESHOLD_FACTOR · min_interactions for F32 — and that the entry point's
+//! treecode in either precision, and Auto switches at N·M ≥ its `f64_direct` threshold for F64
+//! and at N·M ≥ `f32_direct` for F32, by default those of the SIMD path in use
+//! (`AutoThresholds::for_path`, checked for every path) — and that the entry point's
 //! output is **bitwise** that of the kernel it names (it adds no arithmetic). The defaults are
 //! those the wake documents (Lamb–Oseen r_c = 0.01 m, Auto, F32). Case: 300 random targets ×
 //! 900 random segments in the unit cube (`kernel_throughput_case(300, 900, 5)`), so
 //! N·M = 270 000.
 
 use wakegait_core::biot_savart::{
-    CoreModel, F32_AUTO_THRESHOLD_FACTOR, Points, Precision, Segments, SumMethod, SumOptions,
-    induced_velocity, induced_velocity_f32, induced_velocity_with,
+    CoreModel, Points, Precision, Segments, SumMethod, SumOptions, induced_velocity,
+    induced_velocity_f32, induced_velocity_with,
 };
 use wakegait_core::fixtures::kernel_throughput_case;
-use wakegait_core::treecode::{Summation, TreecodeParams, induced_velocity_treecode};
+use wakegait_core::simd::{SimdPath, simd_path};
+use wakegait_core::treecode::{
+    AutoThresholds, Summation, TreecodeParams, induced_velocity_treecode,
+};
 
 fn with(segs: &Segments, pts: &Points, opts: &SumOptions) -> Vec<[f64; 3]> {
     let mut out = vec![[f64::NAN; 3]; pts.len()];
@@ -38,8 +42,12 @@ fn entry_point_runs_the_kernel_its_method_names() {
     assert_ne!(direct64, treecode);
 
     let n = (segs.len() * pts.len()) as f64;
-    let auto = |min_interactions: f64| Summation::Auto {
-        min_interactions,
+    // Thresholds f64 = a, f32 = 100 a.
+    let auto = |a: f64| Summation::Auto {
+        thresholds: Some(AutoThresholds {
+            f64_direct: a,
+            f32_direct: 100.0 * a,
+        }),
         tree,
     };
     let cases = [
@@ -55,18 +63,14 @@ fn entry_point_runs_the_kernel_its_method_names() {
             Precision::F32,
             SumMethod::Treecode(tree),
         ),
-        // F64: the tree from N·M = min_interactions on.
+        // F64: the tree from N·M = f64_direct on.
         (auto(n), Precision::F64, SumMethod::Treecode(tree)),
         (auto(n.next_up()), Precision::F64, SumMethod::DirectF64),
-        // F32: the threshold is scaled by F32_AUTO_THRESHOLD_FACTOR.
+        // F32: from N·M = f32_direct on.
         (auto(n), Precision::F32, SumMethod::DirectF32),
+        (auto(n / 100.0), Precision::F32, SumMethod::Treecode(tree)),
         (
-            auto(n / F32_AUTO_THRESHOLD_FACTOR),
-            Precision::F32,
-            SumMethod::Treecode(tree),
-        ),
-        (
-            auto((n / F32_AUTO_THRESHOLD_FACTOR).next_up()),
+            auto((n / 100.0).next_up()),
             Precision::F32,
             SumMethod::DirectF32,
         ),
@@ -105,11 +109,7 @@ fn defaults_are_the_wakes() {
         SumOptions::direct_f64(CoreModel::None).method(10, 10),
         SumMethod::DirectF64
     );
-    // The wake's re-exports are the same items.
-    assert_eq!(
-        wakegait_core::wake::F32_AUTO_THRESHOLD_FACTOR,
-        F32_AUTO_THRESHOLD_FACTOR
-    );
+    // The wake's re-export is the same item.
     assert_eq!(wakegait_core::wake::Precision::F64, Precision::F64);
 }
 
@@ -133,5 +133,59 @@ fn empty_inputs_give_empty_or_zero_output() {
                 "{summation:?} {precision:?}"
             );
         }
+    }
+}
+
+/// `Auto` without explicit thresholds takes the row of the path in use, and on every path
+/// switches exactly at that row's thresholds (so a forced path chooses the same on every
+/// machine); the rows are positive and the f32 one is never below the f64 one (the f32 direct
+/// sum is never slower than the f64 one).
+#[test]
+fn auto_takes_the_thresholds_of_the_path() {
+    let tree = TreecodeParams::default();
+    let auto = Summation::default();
+    assert_eq!(
+        auto,
+        Summation::Auto {
+            thresholds: None,
+            tree
+        }
+    );
+    for path in SimdPath::ALL {
+        let t = AutoThresholds::for_path(path);
+        assert!(
+            t.f64_direct > 0.0 && t.f32_direct >= t.f64_direct,
+            "{path}: {t:?}"
+        );
+        for (precision, at) in [
+            (Precision::F64, t.f64_direct),
+            (Precision::F32, t.f32_direct),
+        ] {
+            // n_segments × 1 target = at exactly (the thresholds are integers).
+            let n = at as usize;
+            assert_eq!(n as f64, at);
+            assert_eq!(
+                auto.tree_on(path, n, 1, precision),
+                Some(tree),
+                "{path} {precision:?}"
+            );
+            assert_eq!(
+                auto.tree_on(path, n - 1, 1, precision),
+                None,
+                "{path} {precision:?}"
+            );
+            let opts = SumOptions {
+                core: CoreModel::default(),
+                summation: auto,
+                precision,
+            };
+            assert_eq!(opts.method_on(path, n, 1), SumMethod::Treecode(tree));
+        }
+    }
+    let here = AutoThresholds::for_path(simd_path());
+    for precision in [Precision::F64, Precision::F32] {
+        let n = here.for_precision(precision) as usize;
+        assert_eq!(auto.tree_for(n, 1, precision), Some(tree));
+        assert_eq!(auto.tree_for(n - 1, 1, precision), None);
     }
 }

@@ -14,7 +14,7 @@ use wakegait_core::fixtures::{
     kernel_throughput_case, scaled_targets, target_stride, wake_sheet_case,
 };
 use wakegait_core::treecode::{
-    MAX_ORDER, Summation, TreecodeParams, TreecodeStats, induced_velocity_treecode,
+    AutoThresholds, MAX_ORDER, Summation, TreecodeParams, TreecodeStats, induced_velocity_treecode,
 };
 
 /// The summation entry point with f64 direct sums (what `treecode::induced_velocity_summed`
@@ -218,7 +218,10 @@ fn summation_modes_dispatch_as_documented() {
     let n = (segs.len() * pts.len()) as f64;
     assert_eq!(
         run(&Summation::Auto {
-            min_interactions: n + 1.0,
+            thresholds: Some(AutoThresholds {
+                f64_direct: n + 1.0,
+                f32_direct: n + 1.0
+            }),
             tree: tree_p
         }),
         direct
@@ -226,7 +229,10 @@ fn summation_modes_dispatch_as_documented() {
     let tree = run(&Summation::Treecode(tree_p));
     assert_eq!(
         run(&Summation::Auto {
-            min_interactions: n,
+            thresholds: Some(AutoThresholds {
+                f64_direct: n,
+                f32_direct: n
+            }),
             tree: tree_p
         }),
         tree
@@ -235,22 +241,30 @@ fn summation_modes_dispatch_as_documented() {
         tree, direct,
         "the treecode path should differ in round-off at least"
     );
-    // The threshold scale (used by the f32 free wake): Auto at exactly n switches to the tree
-    // at scale 1 and stays direct at any larger scale.
+    // Per precision: at exactly n the f64 threshold switches to the tree, the larger f32 one
+    // stays direct; Direct and Treecode ignore the precision.
     let auto = Summation::Auto {
-        min_interactions: n,
+        thresholds: Some(AutoThresholds {
+            f64_direct: n,
+            f32_direct: 100.0 * n,
+        }),
         tree: tree_p,
     };
-    assert_eq!(auto.tree_for(segs.len(), pts.len(), 1.0), Some(tree_p));
-    assert_eq!(auto.tree_for(segs.len(), pts.len(), 100.0), None);
     assert_eq!(
-        Summation::Direct.tree_for(segs.len(), pts.len(), 1e-9),
-        None
-    );
-    assert_eq!(
-        Summation::Treecode(tree_p).tree_for(segs.len(), pts.len(), 1e9),
+        auto.tree_for(segs.len(), pts.len(), Precision::F64),
         Some(tree_p)
     );
+    assert_eq!(auto.tree_for(segs.len(), pts.len(), Precision::F32), None);
+    for precision in [Precision::F64, Precision::F32] {
+        assert_eq!(
+            Summation::Direct.tree_for(segs.len(), pts.len(), precision),
+            None
+        );
+        assert_eq!(
+            Summation::Treecode(tree_p).tree_for(1, 1, precision),
+            Some(tree_p)
+        );
+    }
     // Not a usable tolerance → direct summation.
     for tol in [f64::NAN, 0.0, -1.0, 1e-13] {
         assert_eq!(
@@ -259,13 +273,10 @@ fn summation_modes_dispatch_as_documented() {
             "{tol}"
         );
     }
-    // The default is Auto with the documented threshold and default tree parameters.
+    // The default is Auto with the path's thresholds and default tree parameters.
     match Summation::default() {
-        Summation::Auto {
-            min_interactions,
-            tree,
-        } => {
-            assert!(min_interactions > 0.0);
+        Summation::Auto { thresholds, tree } => {
+            assert_eq!(thresholds, None);
             assert_eq!(tree, TreecodeParams::default());
             assert_eq!(tree.tolerance, 1e-4);
         }

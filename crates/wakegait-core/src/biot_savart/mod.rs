@@ -76,8 +76,7 @@ pub use kernel_f32::{
 };
 pub use kernel_f64::{induced_velocity, induced_velocity_serial};
 pub use sum::{
-    F32_AUTO_THRESHOLD_FACTOR, Precision, SumMethod, SumOptions, induced_velocity_direct_on,
-    induced_velocity_with,
+    Precision, SumMethod, SumOptions, induced_velocity_direct_on, induced_velocity_with,
 };
 pub use types::{CoreModel, LAMB_OSEEN_ALPHA, LAMB_OSEEN_PEAK_RADIUS, Points, Segments};
 

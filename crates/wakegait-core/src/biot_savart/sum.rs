@@ -6,9 +6,14 @@
 //! |---|---|---|
 //! | `Direct` | direct f64 ([`induced_velocity`]) | direct f32 ([`induced_velocity_f32`]) |
 //! | `Treecode(p)` | treecode (f64) | treecode (f64) |
-//! | `Auto { min_interactions, .. }` | treecode if N·M ≥ min_interactions, else direct f64 | treecode if N·M ≥ [`F32_AUTO_THRESHOLD_FACTOR`] · min_interactions, else direct f32 |
+//! | `Auto { thresholds, .. }` | treecode if N·M ≥ `f64_direct`, else direct f64 | treecode if N·M ≥ `f32_direct`, else direct f32 |
 //!
-//! N segments, M targets. The treecode ([`crate::treecode`], Lindsay & Krasny 2001) is f64
+//! N segments, M targets. `Auto`'s thresholds ([`crate::treecode::AutoThresholds`]) are by default the measured
+//! row of the SIMD path in use ([`crate::treecode::AutoThresholds::for_path`], [`crate::simd::simd_path`]): the
+//! break-even of tree and direct sum depends on how fast each runs on that instruction set, so
+//! the same case may be summed directly on one path and by the treecode on another (results
+//! then differ within the treecode's tolerance, not by round-off only); forcing the path
+//! (`WAKEGAIT_SIMD`) gives the same choice on every machine, and `Direct` or `Treecode` pin it. The treecode ([`crate::treecode`], Lindsay & Krasny 2001) is f64
 //! only; its error is bounded by its tolerance relative to max |u|. The f32 direct sum has
 //! relative errors ≈ 1e-6 of max |u| (see [`induced_velocity_f32`]). Every method is
 //! parallel over targets on rayon's current pool and bitwise independent of the thread count.
@@ -21,6 +26,7 @@
 //! Units: positions \[m\], circulation [m²/s], velocity \[m/s\].
 
 use super::{CoreModel, Points, Segments, induced_velocity, induced_velocity_f32};
+use crate::simd::SimdPath;
 use crate::treecode::{Summation, TreecodeParams, induced_velocity_treecode};
 
 /// Arithmetic of the direct Biot–Savart sums.
@@ -34,12 +40,6 @@ pub enum Precision {
     #[default]
     F32,
 }
-
-/// With [`Precision::F32`], [`Summation::Auto`] switches to the (f64) treecode only above this
-/// many times its threshold: the f32 direct sum is ≈ 2.5× faster than the f64 one, and the
-/// treecode gains that much over f64 direct summation only near 1e9 interactions (`wakegait
-/// bench`: 1.7× at 2.6e8, 2.6–2.9× at 1.05e9 on a wake sheet).
-pub const F32_AUTO_THRESHOLD_FACTOR: f64 = 100.0;
 
 /// How a velocity sum is evaluated: the kernel's core model, the summation and the precision
 /// of direct sums. The default is the wake's: Lamb–Oseen r_c = 0.01 m, [`Summation::Auto`],
@@ -64,15 +64,18 @@ impl SumOptions {
         }
     }
 
-    /// The method a sum of `n_segments` × `n_targets` interactions uses (table in the module
-    /// docs).
+    /// The method a sum of `n_segments` × `n_targets` interactions uses on the SIMD path in
+    /// use (table in the module docs).
     pub fn method(&self, n_segments: usize, n_targets: usize) -> SumMethod {
-        let scale = match self.precision {
-            Precision::F64 => 1.0,
-            Precision::F32 => F32_AUTO_THRESHOLD_FACTOR,
-        };
+        self.method_on(crate::simd::simd_path(), n_segments, n_targets)
+    }
+
+    /// The method the same sum would use on `path` (tests and benchmarks; `path` need not be
+    /// supported by this CPU).
+    pub fn method_on(&self, path: SimdPath, n_segments: usize, n_targets: usize) -> SumMethod {
         match (
-            self.summation.tree_for(n_segments, n_targets, scale),
+            self.summation
+                .tree_on(path, n_segments, n_targets, self.precision),
             self.precision,
         ) {
             (Some(p), _) => SumMethod::Treecode(p),

@@ -170,7 +170,8 @@ mod far;
 pub(crate) mod fixture;
 mod tables;
 
-use crate::biot_savart::{self, CoreModel, Points, Segments};
+use crate::biot_savart::{self, CoreModel, Points, Precision, Segments};
+use crate::simd::SimdPath;
 use build::Tree;
 
 const FOUR_PI: f64 = 4.0 * std::f64::consts::PI;
@@ -255,51 +256,132 @@ pub enum Summation {
     Direct,
     /// Treecode with the given parameters.
     Treecode(TreecodeParams),
-    /// Direct below `min_interactions` = n_segments · n_targets, treecode above.
+    /// Direct below a threshold on the interaction count n_segments · n_targets, treecode from
+    /// it on; the threshold depends on the precision of the direct sum it replaces.
     Auto {
-        /// Threshold on n_segments · n_targets (dimensionless).
-        min_interactions: f64,
+        /// The thresholds; `None` (the default) = the row of [`AutoThresholds::for_path`] for
+        /// the SIMD path in use ([`crate::simd::simd_path`]), so the choice depends on the path
+        /// (forced by `WAKEGAIT_SIMD`), never on anything else about the machine.
+        thresholds: Option<AutoThresholds>,
         /// Treecode parameters above the threshold.
         tree: TreecodeParams,
     },
 }
 
-/// Interaction count n_segments · n_targets above which the treecode (default parameters) beats
-/// the direct sum: measured on a wake moving itself (benches/kernels.rs, 2 threads, AVX-512),
-/// break-even near 8e6 (4009 segments × 2005 targets: direct and tree both 12 ms); the tree
-/// wins 1.2× at 3.2e7 and 2.7× at 5.1e8 (32035 × 16018). Re-measured with the dual traversal
-/// (README "Treecode (measured)", loaded machine): direct/tree 0.99 at 2.0e6, 0.82 at 8.0e6,
-/// 1.47 at 3.2e7, 2.87 at 5.1e8: the same break-even within the noise.
-pub const AUTO_MIN_INTERACTIONS: f64 = 1e7;
+/// Interaction counts n_segments · n_targets from which [`Summation::Auto`] uses the treecode
+/// (default parameters) instead of the direct sum of each precision.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutoThresholds {
+    /// Against the f64 direct sum ([`Precision::F64`](crate::biot_savart::Precision)).
+    pub f64_direct: f64,
+    /// Against the f32 direct sum ([`Precision::F32`](crate::biot_savart::Precision)).
+    pub f32_direct: f64,
+}
+
+impl AutoThresholds {
+    /// The measured table, one row per SIMD path (the one place these numbers live). Each is
+    /// the break-even of the treecode (defaults: tol 1e-4, leaf 64) against the direct sum on
+    /// a wake sheet moving itself (`wake_sheet_case(41, rows)`, targets = the segments' start
+    /// points, Lamb–Oseen r_c = 1 cm, all threads of a 2-core machine), rounded to the nearest
+    /// 1, 2 or 5 × 10ⁿ (near the break-even both methods take about as long, and the tree's
+    /// error is bounded by its tolerance either way, so only the speed depends on this choice):
+    ///
+    /// | path | f64 direct | f32 direct | measured |
+    /// |---|---|---|---|
+    /// | avx512 | 1e7 | 1e9 | [`AVX512`](Self::AVX512) |
+    /// | avx2 | 5e5 | 5e7 | [`AVX2`](Self::AVX2) |
+    /// | neon | 5e5 | 5e7 | not measured (no ARM hardware; qemu cannot time it): AVX2's row, the nearest vector path |
+    /// | scalar | 1e7 | 1e7 | [`SCALAR`](Self::SCALAR) |
+    ///
+    /// Re-measure a row with `WAKEGAIT_SIMD=<path> wakegait bench --auto-thresholds` (its last
+    /// two rows print the measured break-even next to this table's value).
+    pub const fn for_path(path: SimdPath) -> Self {
+        match path {
+            SimdPath::Avx512 => Self::AVX512,
+            SimdPath::Avx2 | SimdPath::Neon => Self::AVX2,
+            SimdPath::Scalar => Self::SCALAR,
+        }
+    }
+
+    /// AVX-512 (measured on an AMD EPYC Zen 4, rounds 3–4; unchanged since, it cannot be
+    /// re-measured on an AVX2-only machine): the former `AUTO_MIN_INTERACTIONS` = 1e7 and
+    /// 100× that against the f32 direct sum.
+    pub const AVX512: Self = Self {
+        f64_direct: 1e7,
+        f32_direct: 1e9,
+    };
+
+    /// AVX2 + FMA, AMD EPYC Zen 3 (family 25 model 1), 2 threads, load average ≈ 7 from other
+    /// jobs (`WAKEGAIT_SIMD=avx2 wakegait bench --auto-thresholds`, 2026-12-22): direct/tree
+    /// f64 0.55 at 2.8e5, 1.28 at 4.7e5, 1.85 at 1.8e6 (break-even 4.0e5; round 6 estimated
+    /// ≈ 7e5 from CPU times); f32 0.80 at 1.4e7, 0.91 at 2.7e7, 1.12 at 5.4e7, 1.45 at 2.1e8
+    /// (break-even 3.7e7; round 6: ≈ 4e7).
+    pub const AVX2: Self = Self {
+        f64_direct: AVX2_F64,
+        f32_direct: AVX2_F32,
+    };
+
+    /// Scalar, AMD EPYC Zen 3, same run conditions (`WAKEGAIT_SIMD=scalar wakegait bench
+    /// --auto-thresholds`): direct/tree f64 0.93 at 6.9e6, 1.36 at 1.4e7, 1.76 at 5.4e7
+    /// (break-even 7.9e6); f32 0.79 at 6.9e6, 1.13 at 1.4e7, 1.46 at 5.4e7 (1.1e7). The tree
+    /// gains less than on AVX2: its far field and M2L are scalar too.
+    pub const SCALAR: Self = Self {
+        f64_direct: SCALAR_F64,
+        f32_direct: SCALAR_F32,
+    };
+
+    /// The threshold against the direct sum in `precision`.
+    pub fn for_precision(&self, precision: Precision) -> f64 {
+        match precision {
+            Precision::F64 => self.f64_direct,
+            Precision::F32 => self.f32_direct,
+        }
+    }
+}
+
+const AVX2_F64: f64 = 5e5;
+const AVX2_F32: f64 = 5e7;
+const SCALAR_F64: f64 = 1e7;
+const SCALAR_F32: f64 = 1e7;
 
 impl Default for Summation {
     fn default() -> Self {
         Summation::Auto {
-            min_interactions: AUTO_MIN_INTERACTIONS,
+            thresholds: None,
             tree: TreecodeParams::default(),
         }
     }
 }
 
 impl Summation {
-    /// Treecode parameters if a sum of `n_segments` × `n_targets` interactions is to use the
-    /// treecode, `None` for direct summation. `auto_scale` multiplies the `Auto` threshold (1
-    /// for the f64 direct kernel; a faster direct kernel moves the break-even up).
+    /// Treecode parameters if a sum of `n_segments` × `n_targets` interactions whose direct
+    /// sum would be in `precision` is to use the treecode on the SIMD path in use, `None` for
+    /// direct summation.
     pub fn tree_for(
         &self,
         n_segments: usize,
         n_targets: usize,
-        auto_scale: f64,
+        precision: Precision,
+    ) -> Option<TreecodeParams> {
+        self.tree_on(crate::simd::simd_path(), n_segments, n_targets, precision)
+    }
+
+    /// As [`Summation::tree_for`] with `Auto`'s default thresholds taken for `path` (tests and
+    /// benchmarks of every path's choice; `path` need not be supported by this CPU).
+    pub fn tree_on(
+        &self,
+        path: SimdPath,
+        n_segments: usize,
+        n_targets: usize,
+        precision: Precision,
     ) -> Option<TreecodeParams> {
         match *self {
             Summation::Direct => None,
             Summation::Treecode(p) => Some(p),
-            Summation::Auto {
-                min_interactions,
-                tree,
-            } => {
+            Summation::Auto { thresholds, tree } => {
+                let t = thresholds.unwrap_or(AutoThresholds::for_path(path));
                 let n = n_segments as f64 * n_targets as f64;
-                (n >= min_interactions * auto_scale).then_some(tree)
+                (n >= t.for_precision(precision)).then_some(tree)
             }
         }
     }

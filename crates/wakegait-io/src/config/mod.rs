@@ -42,7 +42,7 @@ use wakegait_core::kinematics::{BodyState, V3};
 use wakegait_core::linkage::LinkageParams;
 use wakegait_core::simulation::{CaseParams, SolverParams};
 use wakegait_core::simulation::{DEFAULT_CYCLES, DEFAULT_ELEMENTS, DEFAULT_STEPS_PER_CYCLE};
-use wakegait_core::treecode::{AUTO_MIN_INTERACTIONS, Summation, TreecodeParams};
+use wakegait_core::treecode::{Summation, TreecodeParams};
 use wakegait_core::uvlm::{MAX_CHORDWISE_PANELS, UvlmParams};
 use wakegait_core::wake::{
     AgeLimit, CoreGrowth, CoreGrowthLaw, DEFAULT_BHAGWAT_LEISHMAN_A1, DEFAULT_CORE_GROWTH_DELTA,

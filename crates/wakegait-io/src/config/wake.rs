@@ -79,7 +79,7 @@ pub(super) fn validate_wake(
     };
     let summation = match wk.summation.unwrap_or(RawSummation::Auto) {
         RawSummation::Auto => Summation::Auto {
-            min_interactions: AUTO_MIN_INTERACTIONS,
+            thresholds: None,
             tree,
         },
         RawSummation::Direct => Summation::Direct,
