@@ -4,6 +4,8 @@
 //! Header: the CPU's name and the SIMD path in use (`WAKEGAIT_SIMD`). Rows: Biot–Savart kernel
 //! throughput per supported SIMD path (1 thread, f64 and f32), then on the path in use (1 thread and all threads, Lamb–Oseen, f64 and f32), treecode
 //! against direct summation on a flapping-wake sheet at growing size (time, speed-up, error),
+//! `Summation::Auto`'s break-even on the path in use against its table (also alone:
+//! `wakegait bench --auto-thresholds`),
 //! one gait cycle of the ULLT without wake at 20/40/80/160 elements, the free-wake rigid flapping case
 //! (`examples/rigid-flapping.toml`), the free-wake paper case (all points; mirror symmetry; a
 //! row every 2 steps; frozen old wake) and one design-sized evaluation with a prescribed wake.

@@ -97,8 +97,8 @@
 //! the f32 kernel (`biot_savart::near_f32`: the 8 batch targets twice in the 16 f32 lanes, two
 //! consecutive segments per step), whose error, ≈ 1e-6 of max |u| (9e-7 on a random cloud
 //! against the f64 kernel, its unit test; `kernel_f32` for the precision model), is ≤ 1 % of
-//! the tolerance there; below 1e-4, for the singular kernel (whose f32 error grows near the
-//! segments' lines) and on CPUs without AVX-512 it stays f64. It is 2.2× faster than the f64
+//! the tolerance there, on every SIMD path; below 1e-4 and for the singular kernel (whose f32
+//! error grows near the segments' lines) it stays f64. It is 2.2× faster than the f64
 //! near field on the grid below (perf samples of the near field: 10 300 → 4 630).
 //!
 //! Criterion 3 is what the regularization costs: the core models regularize on the distance
