@@ -103,7 +103,9 @@
 //! (Adams–Bashforth 2; a Runge–Kutta integrator with the wing's lattice at the stage times and
 //! its circulation held at G(t_s), the old rows extrapolated as the lifting line's far wake).
 //! With `wake.shed_interval` = k > 1 the rows shed between multiples of k are merged into
-//! their neighbours once a newer row exists, and rows older than τ_c roll up into filaments
+//! their neighbours once a newer row exists, the wake moves at the multiples of k over the
+//! wake step Δt_w = kΔt (the lifting line's, [`crate::wake_step`]; forward Euler moves every
+//! aero step), and rows older than τ_c roll up into filaments
 //! ([`crate::wake::rollup`]), so the UVLM's wake has the lifting line's rows and far wake
 //! (module `wake_motion`). The wake's velocity at the collocation points and edge midpoints is
 //! summed in the case's precision (`wake.precision`, f32 by default), the newest row's legs in
@@ -1161,7 +1163,14 @@ pub fn simulate(
 
         // Wake: move (free), then shed the trailing ring's circulation at t_{s+1}.
         if step < steps {
-            if case.wake.mode == WakeMode::Free {
+            // The wake moves on its own step Δt_w = kΔt (module docs, "Wake time step"):
+            // at multiples of k, from t_s to t_(s+k); forward Euler (PteraSoftware's) moves
+            // every aero step.
+            let k_move = match params.wake_step {
+                UvlmWakeStep::Euler => 1,
+                UvlmWakeStep::CaseIntegrator => shed_interval,
+            };
+            if case.wake.mode == WakeMode::Free && step.is_multiple_of(k_move) {
                 let first_free_row = match case.wake.age_limit {
                     Some(AgeLimit::Freeze { max_age_steps }) => {
                         wake.first_row_shed_at_or_after(step.saturating_sub(max_age_steps))
@@ -1175,7 +1184,7 @@ pub fn simulate(
                     &cols.kin,
                     &lat,
                     &edge_g,
-                    (step, first_free_row, mirror, h),
+                    (step, k_move, first_free_row, mirror, h),
                     &mut segs,
                     &mut far,
                 )?;
@@ -1295,11 +1304,13 @@ fn move_wake(
     kin: &Kinematics,
     lat: &Lattice,
     edge_g: &[f64],
-    (step, first_free_row, mirror, h): (usize, usize, bool, f64),
+    (step, k, first_free_row, mirror, h): (usize, usize, usize, bool, f64),
     segs: &mut Segments,
     far: &mut FarWakeState,
 ) -> Result<(), SimError> {
     let dt = case.solver.time_step;
+    // The wake step (module docs, "Wake time step").
+    let dt_w = k as f64 * dt;
     let limit = 100.0 * (case.body.speed + kin_speed_bound(lat));
     let columns = wake.columns;
     let check = move |u: &[V3]| -> Result<(), NumericalError> {
@@ -1328,12 +1339,12 @@ fn move_wake(
             check(&u)?;
             if integrator.is_none() {
                 let start = first_free_row.min(wake.rows()) * wake.columns;
-                for (k, v) in u.iter().enumerate() {
-                    wake.points[start + k] += v * dt;
-                    wake.previous_velocity[start + k] = Some(*v);
+                for (q, v) in u.iter().enumerate() {
+                    wake.points[start + q] += v * dt_w;
+                    wake.previous_velocity[start + q] = Some(*v);
                 }
             } else {
-                wake.advance(&u, dt, first_free_row);
+                wake.advance(&u, dt_w, first_free_row);
             }
         }
         Some(method) => {
@@ -1346,17 +1357,17 @@ fn move_wake(
                 speed: case.body.speed,
                 body_path: None,
             };
-            if let Some(split) = stepper.far_split(wake, step, 1) {
+            if let Some(split) = stepper.far_split(wake, step, k) {
                 let mut stage = |c: f64| {
                     (c != 0.0)
-                        .then(|| lattice_at(kin, params, t0 + c * dt, dt, h))
+                        .then(|| lattice_at(kin, params, t0 + c * dt_w, dt, h))
                         .transpose()
                 };
                 wake_motion::step_split(
                     wake,
                     case,
                     split,
-                    (step, first_free_row, mirror),
+                    (step, k, first_free_row, mirror),
                     (lat, edge_g),
                     &mut stage,
                     &check,
@@ -1365,8 +1376,8 @@ fn move_wake(
                 return Ok(());
             }
             far.clear();
-            wake.step_runge_kutta(method, dt, first_free_row, None, |w, c| {
-                let t = t0 + c * dt;
+            wake.step_runge_kutta(method, dt_w, first_free_row, None, |w, c| {
+                let t = t0 + c * dt_w;
                 let stage = if c == 0.0 {
                     None
                 } else {

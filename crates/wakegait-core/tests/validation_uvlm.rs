@@ -161,3 +161,44 @@ fn split_wrist_with_coincident_columns_is_the_rigid_lattice() {
         }
     }
 }
+
+/// The free wake's time step (uvlm.rs, "Wake time step"): the wake moves every k aero steps
+/// over Δt_w = kΔt (RK4, far wake extrapolated), its rows thinned to every k-th. A flapping
+/// wing (25° flap, 2 Hz, U = 1 m/s, 12 elements × 2 panels, 48 steps per cycle, 1.5
+/// cycles): the mean force of the last half cycle must converge as Δt_w shrinks, the
+/// difference to k = 1 shrinking from k = 4 to k = 2 (first order in Δt_w, ∝ k − 1: the rows'
+/// merging, the circulation held over the wake step, intermediate steps seeing the wake moved
+/// ahead). Measured: |ΔF| = 4.87·10⁻⁴ N (k = 2), 1.73·10⁻³ N (k = 4), ratio 3.6 (3 for
+/// exact first order); moving every aero step with thinned rows gave 4.66·10⁻⁴ and 1.64·10⁻³
+/// N (the thinning dominates). Mean lift 0.0304 N: k = 2 is 1.6 % off at Δt_w = T/24. The
+/// assertion takes the ratio ≥ 2 (first order with margin; it would be ~1 if a wake step
+/// error did not shrink).
+#[test]
+fn free_wake_converges_with_the_wake_step() {
+    let mut case = steady_case(0.34, 2, 12);
+    case.gait = GaitParams::symmetric(
+        2.0,
+        0.0,
+        Morphing::Rigid {
+            flap: FourierSeries::sine(25f64.to_radians()),
+            pitch: FourierSeries::constant(0.0),
+        },
+    );
+    case.wake.mode = WakeMode::Free;
+    case.solver.time_step = 1.0 / 96.0;
+    case.solver.steps = 72;
+    let mean = |k: usize| {
+        let mut c = case.clone();
+        c.wake.shed_interval = k;
+        let r = simulate(&c, &mut |_| {}).unwrap();
+        let last = &r.records[48..];
+        last.iter()
+            .map(|x| x.force)
+            .sum::<wakegait_core::kinematics::V3>()
+            / last.len() as f64
+    };
+    let (f1, f2, f4) = (mean(1), mean(2), mean(4));
+    let (d2, d4) = ((f2 - f1).norm(), (f4 - f1).norm());
+    assert!(d2 > 0.0 && d4 >= 2.0 * d2, "d2 {d2:e} d4 {d4:e}");
+    assert!(d2 < 0.03 * f1.norm(), "d2 {d2:e} of {:e}", f1.norm());
+}

@@ -27,6 +27,19 @@
 //! displacement like the lifting line's wake rows at Δt_w = kΔt. So the wake keeps a row every
 //! k steps (the rows the lifting line sheds), plus the newest ring, one step long, that
 //! carries the Kutta condition. k = 1 is the classical lattice (PteraSoftware's).
+//!
+//! The wake also **moves** on the wake step (the Runge–Kutta integrators and AB2; forward
+//! Euler, PteraSoftware's, moves every aero step): at an aero step s that is a multiple of k
+//! every row is one shed at a multiple of k (the others are merged), so the wake is the
+//! lifting line's at t_s; it moves in one step from t_s to t_(s+k), the wing's lattice at the
+//! stage times t_s + cΔt_w with its circulation held at G(t_s). The solves at t_(s+1) …
+//! t_(s+k−1) see the old rows already at t_(s+k) (an O(Δt_w) displacement, u_ind (k − 1)Δt,
+//! like the lifting line's rows that wait for the next wake step) and the rows shed since at
+//! the trailing edge where they were shed. Extrapolating G linearly over the step instead was
+//! tried and did not reduce the error (`tests/validation_uvlm.rs`,
+//! `free_wake_converges_with_the_wake_step`: the mean force's difference to k = 1 is 4.9·10⁻⁴
+//! N at k = 2 moving on Δt_w, 4.7·10⁻⁴ N moving every step: the thinning dominates). Cost:
+//! the wake's sums (two thirds of a paper-case run) fall by k.
 
 use super::{Lattice, push_bound};
 use crate::NumericalError;
@@ -40,22 +53,24 @@ use crate::wake_step::{FarSplit, FarWakeState};
 /// for the lattice at t0).
 pub(super) type StageLattice<'a> = dyn FnMut(f64) -> Result<Option<Lattice>, NumericalError> + 'a;
 
-/// One Runge–Kutta step (length Δt) of the free rows `first_free_row..` with the old rows
-/// `0..split.r_old` extrapolated (module docs). `lat`/`edge_g`: the wing's lattice at t0 and
-/// its edge circulations (held over the step); `stage_lattice(c)` the lattice at t0 + cΔt;
+/// One Runge–Kutta step (length Δt_w = kΔt, from aero step `step`) of the free rows
+/// `first_free_row..` with the old rows `0..split.r_old` extrapolated (module docs).
+/// `lat`/`edge_g`: the wing's lattice at t0 and its edge circulations (held over the step);
+/// `stage_lattice(c)` the lattice at t0 + cΔt_w;
 /// `check` the blow-up check of a velocity.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn step_split(
     wake: &mut Wake,
     case: &CaseParams,
     split: FarSplit,
-    (step, first_free_row, mirror): (usize, usize, bool),
+    (step, k, first_free_row, mirror): (usize, usize, usize, bool),
     (lat, edge_g): (&Lattice, &[f64]),
     stage_lattice: &mut StageLattice,
     check: &dyn Fn(&[V3]) -> Result<(), NumericalError>,
     far: &mut FarWakeState,
 ) -> Result<(), NumericalError> {
     let dt = case.solver.time_step;
+    let dt_w = k as f64 * dt;
     let FarSplit {
         growth,
         r0,
@@ -87,11 +102,11 @@ pub(super) fn step_split(
     far.store(wake, first_free_row, r_next, &u_old, &u_turning);
     wake.step_runge_kutta(
         case.wake.integrator,
-        dt,
+        dt_w,
         first_free_row,
         Some(k1),
         |w, c| {
-            let t = t0 + c * dt;
+            let t = t0 + c * dt_w;
             w.segments_at_time_in(None, &growth, r0, t, dt, r_old..usize::MAX, &mut young);
             let stage = stage_lattice(c)?;
             push_bound(stage.as_ref().unwrap_or(lat), edge_g, Some(r0), &mut young);
