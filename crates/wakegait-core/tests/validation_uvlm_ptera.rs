@@ -178,7 +178,7 @@ fn last_cycle_means_converge_under_refinement() {
 
 /// The refinement table of README ("Closed forms"): panels and time step.
 #[test]
-#[ignore = "≈ 7 min in release: cargo test --release -p wakegait-core --test validation_uvlm_ptera -- --ignored --nocapture ptera_convergence_table"]
+#[ignore = "≈ 8 min in release: cargo test --release -p wakegait-core --test validation_uvlm_ptera -- --ignored --nocapture ptera_convergence_table"]
 fn ptera_convergence_table() {
     let grid = [
         (4, 10, 30),
@@ -192,6 +192,7 @@ fn ptera_convergence_table() {
         (4, 20, 60),
         (8, 20, 60),
         (8, 20, 120),
+        (16, 10, 120),
     ];
     let r: Vec<(f64, f64)> = grid
         .iter()
