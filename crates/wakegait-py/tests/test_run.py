@@ -33,11 +33,17 @@ def read_csv(path):
     return rows[0], rows[1:]
 
 
-@pytest.fixture(scope="module")
-def both(tmp_path_factory, cli):
-    d = tmp_path_factory.mktemp("run")
+# Every comparison runs under both aerodynamic models (issue 19 item 2: every consumer works
+# with either); the UVLM case keeps the small case's morphing gait, so its wake has the wrist
+# columns that `wake_points` takes on the element layout.
+MODELS = {"ullt": "", "uvlm": '[aero]\nmodel = "uvlm"\nchordwise_panels = 2\n'}
+
+
+@pytest.fixture(scope="module", params=sorted(MODELS))
+def both(request, tmp_path_factory, cli):
+    d = tmp_path_factory.mktemp("run-" + request.param)
     case = d / "small.toml"
-    case.write_text(SMALL_CASE)
+    case.write_text(SMALL_CASE + MODELS[request.param])
     r = run_cli(cli, "run", case, "--out", d / "cli")
     assert r.returncode == 0, r.stderr
     (res,) = wakegait.run(case)
