@@ -88,10 +88,14 @@
 //! motion and the body's; v by central differences of the analytic pose, δ = 10⁻⁴ Δt,
 //! relative error ~10⁻⁸) and u_wake the velocity of the whole shed wake (free or prescribed,
 //! with its core model and core growth), summed through
-//! [`crate::biot_savart::induced_velocity_with`]. The influence matrix is built from the
-//! scalar kernel [`crate::biot_savart::segment_velocity`] of each edge (with
-//! [`UvlmParams::bound_core`], default Vatistas 0.12 c̄/m capped per edge), LU-factorized (nalgebra) once per step, or once per run when
-//! the lattice is the same relative to the body at every step (a rigid wing moving rigidly).
+//! [`crate::biot_savart::induced_velocity_with`]. The influence matrix is built edge by
+//! edge: each unit edge's velocity at all collocation points through the f64 direct kernel
+//! [`crate::biot_savart::induced_velocity_serial`] (vectorized over the points on the
+//! machine's SIMD path, agreeing with the scalar [`crate::biot_savart::segment_velocity`] to
+//! ~1e-12 relative; one rayon task per edge, so the matrix is bitwise the same for any thread
+//! count), with [`UvlmParams::bound_core`] (default Vatistas 0.12 c̄/m capped per edge), then
+//! LU-factorized (nalgebra) once per step, or once per run when the lattice is the same
+//! relative to the body at every step (a rigid wing moving rigidly).
 //!
 //! **Kutta condition and wake.** Every step the trailing-edge ring's circulation is shed:
 //! after the solve at t_s the wake points move (free wake) and a new row is shed at the
@@ -134,11 +138,12 @@
 //! Sign conventions as [`crate::aero`]; frames as [`crate::kinematics`]; units SI.
 
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 use crate::NumericalError;
 use crate::ParamError;
 use crate::aero::chordwise_airspeed;
-use crate::biot_savart::segment_velocity;
+use crate::biot_savart::induced_velocity_serial;
 use crate::biot_savart::{CoreModel, Points, Segments, SumOptions, induced_velocity_with};
 use crate::geometry::{BladeElements, Section, Segment, Wing};
 use crate::kinematics::Morphing;
@@ -406,24 +411,25 @@ impl Lattice {
     fn influence(&self) -> DMatrix<f64> {
         let (m, n) = (self.m, self.n);
         let nc = m * n;
-        // Normal velocity at every collocation point of every unit edge.
+        // Normal velocity at every collocation point of every unit edge (module docs).
         let ne = self.edges.len();
         let mut w = vec![0.0; ne * nc];
-        let cores = &self.cores;
-        for (e, &(a, b)) in self.edges.iter().enumerate() {
-            let (pa, pb) = (self.vertex[a], self.vertex[b]);
-            for c in 0..nc {
-                let p = self.colloc[c];
-                let u = segment_velocity(
-                    [pa.x, pa.y, pa.z],
-                    [pb.x, pb.y, pb.z],
-                    1.0,
-                    [p.x, p.y, p.z],
-                    cores[e],
-                );
-                w[e * nc + c] = V3::new(u[0], u[1], u[2]).dot(&self.normal[c]);
-            }
-        }
+        let targets = to_points(&self.colloc);
+        w.par_chunks_mut(nc)
+            .zip(self.edges.par_iter().zip(self.cores.par_iter()))
+            .for_each_init(
+                || (Segments::default(), vec![[0.0; 3]; nc]),
+                |(seg, u), (row, (&(a, b), &core))| {
+                    let (pa, pb) = (self.vertex[a], self.vertex[b]);
+                    seg.clear();
+                    seg.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], 1.0);
+                    u.fill([0.0; 3]);
+                    induced_velocity_serial(seg, &targets, core, u);
+                    for ((r, v), nrm) in row.iter_mut().zip(u.iter()).zip(&self.normal) {
+                        *r = V3::new(v[0], v[1], v[2]).dot(nrm);
+                    }
+                },
+            );
         let mut a = DMatrix::zeros(nc, nc);
         for p in 0..m {
             for i in 0..n {
@@ -983,6 +989,10 @@ pub fn simulate(
     let shed_interval = case.wake.shed_interval.max(1);
     // A symmetric case sums the wake's velocity on one half of the wing's targets.
     let partner = mirror.then(|| mirror_partners(m, np));
+    // The same pairs among the edge midpoints alone (the bound lattice's sum at the loads).
+    let mid_partner: Option<Vec<usize>> = partner
+        .as_ref()
+        .map(|p| p[m * np..].iter().map(|&q| q - m * np).collect());
     let mut far = FarWakeState::default();
     let bound_core = params
         .bound_core
@@ -1088,7 +1098,7 @@ pub fn simulate(
         // Loads.
         let edge_g = lat.edge_gamma(&g);
         lat.segments(&edge_g, &mut bound_segs);
-        let u_bound_mid = sum_at(&bound_segs, &mids, &bound_opts);
+        let u_bound_mid = sum_mirrored(&bound_segs, &mids, mid_partner.as_deref(), &bound_opts);
         // The trailing rear leg merged with the newest wake ring (G_TE at the last step).
         let mut force_g = edge_g.clone();
         if step > 0 {
@@ -1399,4 +1409,73 @@ fn move_wake(
 /// check of the wake velocity).
 fn kin_speed_bound(lat: &Lattice) -> f64 {
     lat.vertex_vrel.iter().fold(0.0_f64, |a, v| a.max(v.norm()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aero::AeroModel;
+    use crate::biot_savart::segment_velocity;
+
+    /// The influence matrix from the scalar reference kernel, edge by edge (the form
+    /// [`Lattice::influence`] had before it used the vector kernel).
+    fn influence_scalar(lat: &Lattice) -> DMatrix<f64> {
+        let nc = lat.m * lat.n;
+        let mut a = DMatrix::zeros(nc, nc);
+        for p in 0..lat.m {
+            for i in 0..lat.n {
+                let terms = [
+                    (lat.spanwise(p, i), -1.0),
+                    (lat.spanwise(p + 1, i), 1.0),
+                    (lat.streamwise(p, i), -1.0),
+                    (lat.streamwise(p, i + 1), 1.0),
+                ];
+                for c in 0..nc {
+                    let x = lat.colloc[c];
+                    let mut s = 0.0;
+                    for &(e, sign) in &terms {
+                        let (va, vb) = lat.edges[e];
+                        let (pa, pb) = (lat.vertex[va], lat.vertex[vb]);
+                        let u = segment_velocity(
+                            [pa.x, pa.y, pa.z],
+                            [pb.x, pb.y, pb.z],
+                            1.0,
+                            [x.x, x.y, x.z],
+                            lat.cores[e],
+                        );
+                        s += sign * V3::new(u[0], u[1], u[2]).dot(&lat.normal[c]);
+                    }
+                    a[(c, p * lat.n + i)] = s;
+                }
+            }
+        }
+        a
+    }
+
+    /// The vector kernel's influence matrix equals the scalar kernel's to 1e-12 of its
+    /// largest entry (the kernels' per-interaction agreement, DESIGN.md §6), and it is
+    /// bitwise the same on one thread as on the pool's (one task per edge).
+    #[test]
+    fn influence_matrix_matches_the_scalar_kernel_on_any_thread_count() {
+        let case = crate::fixtures::ptera_flap_case(4, 10, 30);
+        let AeroModel::Uvlm(params) = case.aero.model else {
+            panic!("the PteraSoftware case runs the UVLM");
+        };
+        let (cols, _) = case_columns(&case).unwrap();
+        let dt = case.solver.time_step;
+        // A rolled pose (t = T/8), not the symmetric start.
+        let t = 0.125 * case.gait.period();
+        let lat = lattice_at(&cols.kin, &params, t, dt, 1e-4 * dt).unwrap();
+        let a = lat.influence();
+        let reference = influence_scalar(&lat);
+        let scale = reference.amax();
+        let err = (&a - &reference).amax();
+        assert!(scale > 0.0 && err <= 1e-12 * scale, "{err} of {scale}");
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| lat.influence());
+        assert_eq!(one, a);
+    }
 }
