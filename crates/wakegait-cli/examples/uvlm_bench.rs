@@ -1,8 +1,10 @@
 //! UVLM timings and the paper case under both models (issue 19).
 //!
 //! ```sh
-//! cargo run --release -p wakegait-cli --example uvlm_bench
+//! cargo run --release -p wakegait-cli --example uvlm_bench [ptera]
 //! ```
+//!
+//! With the argument `ptera` only part 1 runs (for a profiler).
 //!
 //! 1. PteraSoftware's flapping case at its resolution and with its method (4 × 10 panels per
 //!    semi-wing, Δt = T/30, 3 cycles, free wake by forward Euler, direct f64 sums; the case of
@@ -25,17 +27,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         kernel_isa(),
         rayon::current_num_threads()
     );
+    // With PteraSoftware's method (f64 direct sums), then with wakegait's default arithmetic
+    // of the wake's sums (f32, `Summation::Auto`): same panels, step and method otherwise.
     let case = ptera_flap_case(4, 10, 30);
-    let mut best = f64::INFINITY;
-    for _ in 0..5 {
-        let t0 = Instant::now();
-        let r = simulate(&case, &mut |_| {})?;
-        best = best.min(t0.elapsed().as_secs_f64());
-        std::hint::black_box(r);
+    let mut case32 = case.clone();
+    case32.wake.precision = wakegait_core::wake::Precision::F32;
+    case32.wake.summation = wakegait_core::treecode::Summation::default();
+    let mut forces = Vec::new();
+    for (label, c) in [("f64 direct sums", &case), ("f32 sums (default)", &case32)] {
+        let mut best = f64::INFINITY;
+        let mut last = None;
+        for _ in 0..5 {
+            let t0 = Instant::now();
+            let r = simulate(c, &mut |_| {})?;
+            best = best.min(t0.elapsed().as_secs_f64());
+            last = Some(r);
+        }
+        let r = last.expect("five runs");
+        println!(
+            "PteraSoftware case (4x10 per semi-wing, 90 steps, free wake), {label}: {best:.4} s (min of 5)"
+        );
+        forces.push(r.records.iter().map(|s| s.force).collect::<Vec<_>>());
     }
-    println!(
-        "PteraSoftware case (4x10 per semi-wing, 90 steps, free wake): {best:.4} s (min of 5)"
-    );
+    // How far the f32 sums move the loads: largest |ΔF| over the run against the peak |F|.
+    let peak = forces[0].iter().fold(0.0_f64, |m, f| m.max(f.norm()));
+    let diff = forces[0]
+        .iter()
+        .zip(&forces[1])
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).norm()));
+    println!("  f32 against f64 sums: max |dF| {diff:.3e} N = {:.2e} of the peak |F|", diff / peak);
+    if std::env::args().nth(1).as_deref() == Some("ptera") {
+        return Ok(());
+    }
 
     let cases = wakegait_io::config::parse_cases(wakegait_io::config::DEFAULT_CASE_TOML)?;
     for model in ["ullt", "uvlm"] {
