@@ -52,10 +52,14 @@
 //! on a swept or feathered folding hand wing the two models also differ in geometry.
 //!
 //! **Bound cores.** [`BoundCore::PanelChordFraction`] (the default) caps each edge's core
-//! radius at half the narrowest active strip it borders, min(r_c, w/2): a core wider than its
-//! strip flattens the strip's own influence (the 4.5 mm default on the 0.5 mm cosine tip
+//! radius at half the narrowest active strip it borders, min(r_c, w/2), and a spanwise edge's
+//! also at half the chord c_p of each ring it bounds, min(r_c, w/2, c_p/2) (a collocation point
+//! lies w/2 from its ring's side legs and c_p/2 from its front and rear legs): a core wider
+//! than that flattens the ring's own influence (the 4.5 mm default on the 0.5 mm cosine tip
 //! strips of 40 elements, and on the body strips where the two roots' trailing edges meet,
-//! left smallest singular values of 2.6·10⁻³ and 7·10⁻⁵). The newest wake row's spanwise
+//! left smallest singular values of 2.6·10⁻³ and 7·10⁻⁵; on an elliptic wing's tip, whose
+//! panels are 0.02 c̄ long at 4 × 20, the 0.03 c̄ core made the shedding diverge exponentially
+//! at Δt ≤ 0.25 c̄/U, C_L 4.9·10³³ after 2 spans, `tests/validation_uvlm_elliptic.rs`). The newest wake row's spanwise
 //! edges on the trailing legs take the legs' radius, so the two still cancel. With the cap
 //! and the membrane the three-axes paper case at 40 × 4 has smallest singular value 1.29
 //! over the cycle (condition ≤ 6.9·10²; the one-axis case 5.66). An explicit
@@ -356,9 +360,17 @@ impl Lattice {
         (self.vertex[r * cols + i + 1] - self.vertex[r * cols + i]).norm()
     }
 
+    /// Chord of ring (p, i) \[m\]: the mean length of its two streamwise edges.
+    fn ring_chord(&self, p: usize, i: usize) -> f64 {
+        let cols = self.n + 1;
+        let len = |j: usize| (self.vertex[(p + 1) * cols + j] - self.vertex[p * cols + j]).norm();
+        0.5 * (len(i) + len(i + 1))
+    }
+
     /// The bound core of every edge (module docs, "Bound cores"): `core` of radius r_c
     /// (uncapped if `capped` is false), else with the radius capped at half the narrowest
-    /// active strip the edge borders: min(r_c, w/2).
+    /// active strip the edge borders, min(r_c, w/2), and for a spanwise edge also at half the
+    /// chord of each ring it bounds.
     fn edge_cores(&self, core: CoreModel, capped: bool) -> Vec<CoreModel> {
         let ne = self.edges.len();
         if !capped {
@@ -372,7 +384,14 @@ impl Lattice {
                 if self.gap[i] {
                     rc
                 } else {
-                    cap(rc, self.strip_width(r, i))
+                    // The strip's width and the chord of each ring the edge bounds.
+                    let mut out = cap(rc, self.strip_width(r, i));
+                    for p in [r.wrapping_sub(1), r] {
+                        if p < m {
+                            out = cap(out, self.ring_chord(p, i));
+                        }
+                    }
+                    out
                 }
             } else {
                 let k = e - (m + 1) * n;

@@ -11,12 +11,11 @@
 //! elliptic loading), compared with the UVLM's own C_L, i.e. the span efficiency
 //! e = C_L²/(π AR C_Di) of the near-field (Kutta–Joukowski on the bound legs) drag.
 //!
-//! Kernels: singular bound rings (K&P's classic VLM) and a singular wake without core growth.
-//! The default bound core (Vatistas 0.12 c̄/m, capped per edge) is not used: on this elliptic
-//! planform with cosine spacing it diverges exponentially at Δt ≤ 0.25 c̄/U (C_L ~ 10²⁰ after
-//! 2 spans at m = 4, n = 20; also uncapped at 0.03 c̄, also with a singular wake; stable with
-//! the singular bound kernel, with uniform spacing at 0.25 c̄/U, and on the rectangular wing):
-//! a finding reported in README ("Closed forms"), not fixed here.
+//! Kernels: singular bound rings (K&P's classic VLM) and a singular wake without core growth,
+//! for the closed forms. The default bound core (Vatistas 0.12 c̄/m, capped per edge) diverged
+//! exponentially on this planform with cosine spacing at Δt ≤ 0.25 c̄/U until its radius was
+//! also capped at half the chord of the rings it bounds (round 7; before: C_L 4.9·10³³ after
+//! 2 spans at m = 4, n = 20): `default_bound_core_is_stable_at_small_time_steps` checks it.
 //!
 //! Measured (`elliptic_wing_table`; Helmbold C_L = 0.25687, Prandtl 0.26319), m = 2:
 //!
@@ -193,5 +192,39 @@ fn elliptic_wing_table() {
                 e - 1.0
             );
         }
+    }
+}
+
+/// The default bound core (Vatistas 0.12 c̄/m, capped per edge at half the strip's width and
+/// half each bordering ring's chord, uvlm.rs "Bound cores") at small time steps: m = 4,
+/// n = 20, Δt = 0.25 and 0.1 c̄/U, 2 spans of travel. Before the chord cap this case diverged
+/// exponentially (C_L 4.9·10³³ at Δt = 0.25 c̄/U: the 0.03 c̄ core was wider than the elliptic
+/// tip's 0.02 c̄ panels and flattened their own bound legs' influence). Bounds: no step's
+/// |C_L| above 1.5 × Helmbold's (a divergence passes it within a few steps; the impulsive
+/// start settles from below), and the last C_L within 1 % of the singular kernel's at the
+/// same panels and step (measured +0.16 %, +0.11 %: the core's own discretization effect).
+#[test]
+fn default_bound_core_is_stable_at_small_time_steps() {
+    let h = helmbold();
+    for dt in [0.25, 0.1] {
+        let mut case = elliptic_case(4, 20, dt, 2.0);
+        if let AeroModel::Uvlm(p) = &mut case.aero.model {
+            p.bound_core = BoundCore::DEFAULT;
+        }
+        let r = simulate(&case, &mut |_| {}).unwrap();
+        let qs = 0.5 * 1.225 * case.wing.span * case.wing.mean_chord;
+        let cl: Vec<f64> = r.records.iter().map(|s| s.force.z / qs).collect();
+        let peak = cl.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+        let last = *cl.last().unwrap();
+        let (singular, _) = lift_and_efficiency_at(4, 20, dt, 2.0);
+        println!(
+            "dt {dt} c/U: default core C_L {last:.6} (peak {peak:.6}), singular {singular:.6}, {:+.3} %",
+            100.0 * (last / singular - 1.0)
+        );
+        assert!(peak <= 1.5 * h, "dt {dt}: peak |C_L| {peak}");
+        assert!(
+            (last / singular - 1.0).abs() <= 0.01,
+            "dt {dt}: {last} vs {singular}"
+        );
     }
 }
