@@ -62,6 +62,7 @@ pub mod isosurface;
 mod mc_tables;
 mod vec3;
 pub mod vorticity;
+mod vorticity_lanes;
 
 pub use differences::{curl_on_grid, divergence_on_grid};
 pub use erf::{erf, erfc};

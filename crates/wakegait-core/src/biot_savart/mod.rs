@@ -65,9 +65,9 @@ mod avx512_f64;
 mod driver;
 mod kernel_f32;
 mod kernel_f64;
-mod lanes;
+pub(crate) mod lanes;
 mod near_f32;
-mod pulp_lanes;
+pub(crate) mod pulp_lanes;
 mod sum;
 mod types;
 

@@ -217,9 +217,9 @@ impl<S: Token, const N: usize> Lanes<f32, N> for P32<S> {
 }
 
 /// 1.5·2^52: adding and subtracting it rounds an f64 of magnitude < 2^51 to the nearest integer.
-const ROUND_F64: f64 = 6_755_399_441_055_744.0;
+pub(crate) const ROUND_F64: f64 = 6_755_399_441_055_744.0;
 /// 1.5·2^20: k + this has k (integral, |k| < 2^19) in the low bits of the high 32-bit word.
-const EXP_SHIFT_F64: f64 = 1_572_864.0;
+pub(crate) const EXP_SHIFT_F64: f64 = 1_572_864.0;
 /// 1.5·2^23: rounds an f32 of magnitude < 2^22; k + this has k in the low 23 bits.
 const ROUND_F32: f32 = 12_582_912.0;
 

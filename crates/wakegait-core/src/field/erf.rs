@@ -26,38 +26,38 @@ pub fn erfc(x: f64) -> f64 {
 }
 
 /// e^{−q}·erfc(x) for x ≥ 0 with one exp (relative error ~ (q + x²)·ε, i.e. ≤ 1e−14 within a
-/// 9σ cutoff).
+/// 9σ cutoff). Public for the tests of the SIMD lanes (`field::vorticity::exp_erfc_on`).
 #[inline]
-pub(super) fn exp_erfc(q: f64, x: f64) -> f64 {
+pub fn exp_erfc(q: f64, x: f64) -> f64 {
     cody::exp_erfc(q, x)
 }
 
-mod cody {
+pub(in crate::field) mod cody {
     //! W. J. Cody's CALERF (Netlib SPECFUN), Math. Comp. 23 (1969) 631–637. The coefficients
     //! are kept at their published precision.
     #![allow(clippy::excessive_precision)]
 
     /// 1/√π.
-    const SQRPI: f64 = 5.6418958354775628695e-1;
-    const THRESH: f64 = 0.46875;
-    const XSMALL: f64 = 1.11e-16;
+    pub(in crate::field) const SQRPI: f64 = 5.6418958354775628695e-1;
+    pub(in crate::field) const THRESH: f64 = 0.46875;
+    pub(in crate::field) const XSMALL: f64 = 1.11e-16;
     /// erfc(x) underflows beyond this.
-    const XBIG: f64 = 26.543;
+    pub(in crate::field) const XBIG: f64 = 26.543;
 
-    const A: [f64; 5] = [
+    pub(in crate::field) const A: [f64; 5] = [
         3.16112374387056560e00,
         1.13864154151050156e02,
         3.77485237685302021e02,
         3.20937758913846947e03,
         1.85777706184603153e-1,
     ];
-    const B: [f64; 4] = [
+    pub(in crate::field) const B: [f64; 4] = [
         2.36012909523441209e01,
         2.44024637934444173e02,
         1.28261652607737228e03,
         2.84423683343917062e03,
     ];
-    const C: [f64; 9] = [
+    pub(in crate::field) const C: [f64; 9] = [
         5.64188496988670089e-1,
         8.88314979438837594e00,
         6.61191906371416295e01,
@@ -68,7 +68,7 @@ mod cody {
         1.23033935479799725e03,
         2.15311535474403846e-8,
     ];
-    const D: [f64; 8] = [
+    pub(in crate::field) const D: [f64; 8] = [
         1.57449261107098347e01,
         1.17693950891312499e02,
         5.37181101862009858e02,
@@ -78,7 +78,7 @@ mod cody {
         3.43936767414372164e03,
         1.23033935480374942e03,
     ];
-    const P: [f64; 6] = [
+    pub(in crate::field) const P: [f64; 6] = [
         3.05326634961232344e-1,
         3.60344899949804439e-1,
         1.25781726111229246e-1,
@@ -86,7 +86,7 @@ mod cody {
         6.58749161529837803e-4,
         1.63153871373020978e-2,
     ];
-    const Q: [f64; 5] = [
+    pub(in crate::field) const Q: [f64; 5] = [
         2.56852019228982242e00,
         1.87295284992346047e00,
         5.27905102951428412e-1,

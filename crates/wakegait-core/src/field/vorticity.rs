@@ -39,24 +39,26 @@
 use super::erf::exp_erfc;
 use super::grid::{Grid, index_range};
 use super::vec3::{dot, sub};
+use super::vorticity_lanes::{self, RowLanes};
 use crate::biot_savart::{Points, Segments};
 use crate::error::ParamError;
+use crate::simd::{SimdPath, simd_path};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// One segment prepared for the Gaussian vorticity kernel.
 #[derive(Debug, Clone, Copy)]
-struct GaussSegment {
-    a: [f64; 3],
+pub(super) struct GaussSegment {
+    pub(super) a: [f64; 3],
     b: [f64; 3],
     /// Unit tangent A→B.
-    t: [f64; 3],
+    pub(super) t: [f64; 3],
     /// Length ℓ \[m\].
-    len: f64,
+    pub(super) len: f64,
     /// Γ/(πσ²) [1/s].
-    amp: f64,
+    pub(super) amp: f64,
     /// 1/σ [1/m] of this segment.
-    inv_sigma: f64,
+    pub(super) inv_sigma: f64,
 }
 
 impl GaussSegment {
@@ -232,7 +234,73 @@ pub fn vorticity_on_grid(
 /// and a segment whose peak |Γ_i|/(πσ_i²) is below `floor` is skipped. Each dropped
 /// contribution is below `floor`. With grown cores (σ of old segments ≫ σ0) this bounds the
 /// cost: a weak, wide old core no longer touches the whole grid.
+///
+/// The row loop runs on the process's SIMD path ([`crate::simd::simd_path`]; see
+/// `field/vorticity_lanes.rs`): 4 grid points per vector on AVX2 (also on AVX-512 CPUs), 2 on
+/// NEON, the scalar loop on `WAKEGAIT_SIMD=scalar`. Paths agree to a few ulp per term.
 pub fn vorticity_on_grid_above(
+    segments: &Segments,
+    grid: &Grid,
+    sigma: f64,
+    cutoff_sigmas: f64,
+    floor: f64,
+) -> Result<Vec<[f64; 3]>, ParamError> {
+    grid_above(
+        RowLanes::for_path(simd_path()),
+        segments,
+        grid,
+        sigma,
+        cutoff_sigmas,
+        floor,
+    )
+}
+
+/// As [`vorticity_on_grid_above`] on the SIMD path `path` (not the process's choice): for
+/// tests that compare the paths in one process, and benchmarks. `SimdPath::Scalar` is the
+/// scalar loop, bit for bit the code before the row loop was vectorized. Errors as
+/// [`vorticity_on_grid_above`], and if this CPU does not support `path`.
+pub fn vorticity_on_grid_above_on(
+    path: SimdPath,
+    segments: &Segments,
+    grid: &Grid,
+    sigma: f64,
+    cutoff_sigmas: f64,
+    floor: f64,
+) -> Result<Vec<[f64; 3]>, ParamError> {
+    check_path(path)?;
+    grid_above(
+        RowLanes::for_path(path),
+        segments,
+        grid,
+        sigma,
+        cutoff_sigmas,
+        floor,
+    )
+}
+
+/// A [`ParamError`] if this CPU cannot run `path`.
+fn check_path(path: SimdPath) -> Result<(), ParamError> {
+    if path.is_supported() {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            &format!("SIMD path {path}"),
+            f64::NAN,
+            format!(
+                "a path this CPU supports: {}",
+                crate::simd::supported_paths()
+                    .iter()
+                    .map(|p| p.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ))
+    }
+}
+
+/// The binned grid evaluation on the row lanes `lanes`.
+fn grid_above(
+    lanes: RowLanes,
     segments: &Segments,
     grid: &Grid,
     sigma: f64,
@@ -319,6 +387,10 @@ pub fn vorticity_on_grid_above(
                         continue;
                     };
                     let row = &mut plane[j * nx..(j + 1) * nx];
+                    if vorticity_lanes::row(lanes, s, x0, hx, (i0, i1), y, z, row) {
+                        continue;
+                    }
+                    // The scalar path.
                     for (i, w) in row.iter_mut().enumerate().take(i1 + 1).skip(i0) {
                         let v = s.eval([x0 + i as f64 * hx, y, z]);
                         w[0] += v * s.t[0];
@@ -335,8 +407,11 @@ pub fn vorticity_on_grid_above(
 /// filament kernel, fused so that each erfc shares one exp with the Gaussian
 /// (e^{−q}·erfc(x) = e^{−(q+x²)}·R(x), R Cody's rational part). Tails use erfc, so there is
 /// no cancellation when both x1 and x2 are on the same side.
+///
+/// Public for the tests of the SIMD lanes (`tests/vorticity_lanes.rs`), which compare
+/// [`gauss_axial_on`] against it.
 #[inline]
-fn gauss_axial(q: f64, x1: f64, x2: f64) -> f64 {
+pub fn gauss_axial(q: f64, x1: f64, x2: f64) -> f64 {
     if x1 >= 0.0 {
         0.5 * (exp_erfc(q, x1) - exp_erfc(q, x2))
     } else if x2 <= 0.0 {
@@ -344,6 +419,51 @@ fn gauss_axial(q: f64, x1: f64, x2: f64) -> f64 {
     } else {
         (-q).exp() - 0.5 * (exp_erfc(q, -x1) + exp_erfc(q, x2))
     }
+}
+
+/// [`gauss_axial`] over slices (`out[i]` = gauss_axial(q[i], x1[i], x2[i]), x1 ≤ x2, q ≥ 0) on
+/// the SIMD lanes of `path` (`SimdPath::Scalar`: the scalar function): the arithmetic of the
+/// grid's row loop, for its tests. Errors if this CPU does not support `path`.
+///
+/// # Panics
+/// If the slices' lengths differ.
+pub fn gauss_axial_on(
+    path: SimdPath,
+    q: &[f64],
+    x1: &[f64],
+    x2: &[f64],
+    out: &mut [f64],
+) -> Result<(), ParamError> {
+    check_path(path)?;
+    assert!(q.len() == out.len() && x1.len() == out.len() && x2.len() == out.len());
+    if !vorticity_lanes::map(RowLanes::for_path(path), q, x1, Some(x2), out) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = gauss_axial(q[i], x1[i], x2[i]);
+        }
+    }
+    Ok(())
+}
+
+/// e^{−q}·erfc(x) (x ≥ 0, q ≥ 0) over slices on the SIMD lanes of `path`
+/// (`SimdPath::Scalar`: [`super::erf::exp_erfc`]), for the tests of the lanes. Errors if this
+/// CPU does not support `path`.
+///
+/// # Panics
+/// If the slices' lengths differ.
+pub fn exp_erfc_on(
+    path: SimdPath,
+    q: &[f64],
+    x: &[f64],
+    out: &mut [f64],
+) -> Result<(), ParamError> {
+    check_path(path)?;
+    assert!(q.len() == out.len() && x.len() == out.len());
+    if !vorticity_lanes::map(RowLanes::for_path(path), q, x, None, out) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = exp_erfc(q[i], x[i]);
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
