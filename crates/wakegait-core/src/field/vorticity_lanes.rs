@@ -20,12 +20,15 @@
 //!
 //! | range | a | F(y) |
 //! |---|---|---|
-//! | y ≤ 0.46875 | q | 1 − y·P(y²)/Q(y²) (Cody's erf, the scalar code's operations) |
-//! | 0.46875 < y ≤ 4 | q + y² | R₁(y) (the scalar code's operations) |
+//! | y ≤ 0.46875 | q | 1 − y·P(y²)/Q(y²) (Cody's erf) |
+//! | 0.46875 < y ≤ 4 | q + y² | R₁(y) = P₁(y)/Q₁(y) |
 //! | 4 < y < 26.543 | q + y² | (1/√π − s⁻¹·N(s)/D(s))/y, s = y², as one division (below) |
 //! | y ≥ 26.543 | — | 0 (the scalar code's underflow of erfc) |
 //!
-//! and the factors F blended by the range masks. A range's polynomial is evaluated only when
+//! and the factors F blended by the range masks. The polynomials are Cody's, evaluated by
+//! Estrin's scheme with fused multiply-adds (a shorter dependency chain than the scalar
+//! code's Horner scheme, which bounds the vector loop's speed; every coefficient and argument
+//! is positive, so both are within a few ulp of the exact value and of each other). A range's polynomial is evaluated only when
 //! some lane of the vector is in it (a branch per vector, not per lane: which ranges are
 //! evaluated changes the speed, never a lane's value, as the kernels' `all_gt`). The tail
 //! multiplies Cody's numerator and denominator in w = 1/y² by s⁵ (s = y², y clamped to the
@@ -167,7 +170,7 @@ fn exp_neg<S: Simd>(s: S, a: S::f64s) -> S::f64s {
     s.mul_f64s(s.mul_f64s(e, exp2_int(s, k1)), exp2_int(s, k2))
 }
 
-/// 1 − erf(y) for 0 ≤ y ≤ THRESH: Cody's erf, the scalar code's operations.
+/// 1 − erf(y) for 0 ≤ y ≤ THRESH: Cody's erf (module docs).
 #[inline(always)]
 fn one_minus_erf_small<S: Simd>(s: S, y: S::f64s) -> S::f64s {
     let ysq = s.select_f64s(
@@ -175,32 +178,50 @@ fn one_minus_erf_small<S: Simd>(s: S, y: S::f64s) -> S::f64s {
         s.mul_f64s(y, y),
         s.splat_f64s(0.0),
     );
-    let mut xnum = s.mul_f64s(s.splat_f64s(A[4]), ysq);
-    let mut xden = ysq;
-    for i in 0..3 {
-        xnum = s.mul_f64s(s.add_f64s(xnum, s.splat_f64s(A[i])), ysq);
-        xden = s.mul_f64s(s.add_f64s(xden, s.splat_f64s(B[i])), ysq);
-    }
-    let erf = s.div_f64s(
-        s.mul_f64s(y, s.add_f64s(xnum, s.splat_f64s(A[3]))),
-        s.add_f64s(xden, s.splat_f64s(B[3])),
+    // Cody's A4 w⁴ + A0 w³ + A1 w² + A2 w + A3 and w⁴ + B0 w³ + B1 w² + B2 w + B3, w = y²,
+    // by Estrin's scheme.
+    let fma = |a, b, c| s.mul_add_f64s(a, b, c);
+    let k = |c: f64| s.splat_f64s(c);
+    let w2 = s.mul_f64s(ysq, ysq);
+    let xnum = fma(
+        fma(k(A[4]), w2, fma(k(A[0]), ysq, k(A[1]))),
+        w2,
+        fma(k(A[2]), ysq, k(A[3])),
     );
+    let xden = fma(
+        s.add_f64s(w2, fma(k(B[0]), ysq, k(B[1]))),
+        w2,
+        fma(k(B[2]), ysq, k(B[3])),
+    );
+    let erf = s.div_f64s(s.mul_f64s(y, xnum), xden);
     s.sub_f64s(s.splat_f64s(1.0), erf)
 }
 
-/// R₁(y) = erfc(y)·e^{y²} for THRESH < y ≤ 4: the scalar code's operations.
+/// c[0] y⁷ + c[1] y⁶ + … + c[7] by Estrin's scheme (y2 = y², y4 = y⁴).
+#[inline(always)]
+fn estrin7<S: Simd>(s: S, c: &[f64], y: S::f64s, y2: S::f64s, y4: S::f64s) -> S::f64s {
+    let fma = |a, b, c| s.mul_add_f64s(a, b, c);
+    let k = |x: f64| s.splat_f64s(x);
+    let p01 = fma(k(c[6]), y, k(c[7]));
+    let p23 = fma(k(c[4]), y, k(c[5]));
+    let p45 = fma(k(c[2]), y, k(c[3]));
+    let p67 = fma(k(c[0]), y, k(c[1]));
+    fma(fma(p67, y2, p45), y4, fma(p23, y2, p01))
+}
+
+/// R₁(y) = erfc(y)·e^{y²} for THRESH < y ≤ 4 (module docs).
 #[inline(always)]
 fn erfc_mid<S: Simd>(s: S, y: S::f64s) -> S::f64s {
-    let mut xnum = s.mul_f64s(s.splat_f64s(C[8]), y);
-    let mut xden = y;
-    for i in 0..7 {
-        xnum = s.mul_f64s(s.add_f64s(xnum, s.splat_f64s(C[i])), y);
-        xden = s.mul_f64s(s.add_f64s(xden, s.splat_f64s(D[i])), y);
-    }
-    s.div_f64s(
-        s.add_f64s(xnum, s.splat_f64s(C[7])),
-        s.add_f64s(xden, s.splat_f64s(D[7])),
-    )
+    // Cody's C8 y⁸ + C0 y⁷ + … + C6 y + C7 and y⁸ + D0 y⁷ + … + D6 y + D7 by Estrin's
+    // scheme (the coefficient of y^j is C[7 − j], D[7 − j] for j < 8).
+    let fma = |a, b, c| s.mul_add_f64s(a, b, c);
+    let k = |c: f64| s.splat_f64s(c);
+    let y2 = s.mul_f64s(y, y);
+    let y4 = s.mul_f64s(y2, y2);
+    let y8 = s.mul_f64s(y4, y4);
+    let xnum = fma(k(C[8]), y8, estrin7(s, &C, y, y2, y4));
+    let xden = s.add_f64s(y8, estrin7(s, &D, y, y2, y4));
+    s.div_f64s(xnum, xden)
 }
 
 /// R₂(y) = erfc(y)·e^{y²} for 4 < y < XBIG with one division (module docs); y is clamped to
@@ -210,68 +231,117 @@ fn erfc_tail<S: Simd>(s: S, y: S::f64s) -> S::f64s {
     let y = s.min_f64s(s.max_f64s(y, s.splat_f64s(4.0)), s.splat_f64s(XBIG));
     let sq = s.mul_f64s(y, y);
     let fma = |a, b, c| s.mul_add_f64s(a, b, c);
-    // N(s) = P5 + s(P0 + s(P1 + s(P2 + s(P3 + s P4)))), D(s) = 1 + s(Q0 + … + s Q4).
-    let mut num = s.splat_f64s(P[4]);
-    let mut den = s.splat_f64s(Q[4]);
-    for i in (0..4).rev() {
-        num = fma(num, sq, s.splat_f64s(P[i]));
-        den = fma(den, sq, s.splat_f64s(Q[i]));
-    }
-    let num = fma(num, sq, s.splat_f64s(P[5]));
-    let den = fma(den, sq, s.splat_f64s(1.0));
+    // N(s) = P5 + P0 s + P1 s² + P2 s³ + P3 s⁴ + P4 s⁵, D(s) = 1 + Q0 s + … + Q4 s⁵, by
+    // Estrin's scheme.
+    let k = |c: f64| s.splat_f64s(c);
+    let s2 = s.mul_f64s(sq, sq);
+    let s4 = s.mul_f64s(s2, s2);
+    let num = fma(
+        fma(k(P[4]), sq, k(P[3])),
+        s4,
+        fma(fma(k(P[2]), sq, k(P[1])), s2, fma(k(P[0]), sq, k(P[5]))),
+    );
+    let den = fma(
+        fma(k(Q[4]), sq, k(Q[3])),
+        s4,
+        fma(fma(k(Q[2]), sq, k(Q[1])), s2, fma(k(Q[0]), sq, k(1.0))),
+    );
     let sd = s.mul_f64s(sq, den);
     let top = fma(s.splat_f64s(SQRPI), sd, s.neg_f64s(num));
     s.div_f64s(top, s.mul_f64s(sd, y))
 }
 
+/// The ranges of y ≥ 0: y ≤ THRESH, THRESH < y ≤ 4, 4 < y < XBIG (beyond: none, E = 0).
+#[derive(Clone, Copy)]
+struct Ranges<S: Simd> {
+    small: S::m64s,
+    mid: S::m64s,
+    tail: S::m64s,
+}
+
+#[inline(always)]
+fn ranges<S: Simd>(s: S, y: S::f64s) -> Ranges<S> {
+    let (thresh, four) = (s.splat_f64s(THRESH), s.splat_f64s(4.0));
+    Ranges {
+        small: s.less_than_or_equal_f64s(y, thresh),
+        mid: s.and_m64s(
+            s.greater_than_f64s(y, thresh),
+            s.less_than_or_equal_f64s(y, four),
+        ),
+        tail: s.and_m64s(
+            s.greater_than_f64s(y, four),
+            s.less_than_f64s(y, s.splat_f64s(XBIG)),
+        ),
+    }
+}
+
+/// F(y) of the module docs (0 for y ≥ XBIG), each range's polynomial only if some lane is in it.
+#[inline(always)]
+fn factor<S: Simd>(s: S, y: S::f64s, r: Ranges<S>) -> S::f64s {
+    let mut f = s.splat_f64s(0.0);
+    if any(s, r.small) {
+        f = s.select_f64s(r.small, one_minus_erf_small(s, y), f);
+    }
+    if any(s, r.mid) {
+        f = s.select_f64s(r.mid, erfc_mid(s, y), f);
+    }
+    if any(s, r.tail) {
+        f = s.select_f64s(r.tail, erfc_tail(s, y), f);
+    }
+    f
+}
+
+/// E(y) = e^{−a}·F(y) (module docs) given `eq` = e^{−q} in the lanes of the small range: the
+/// exponential of q + y² only if some lane is in the middle or tail range.
+#[inline(always)]
+fn exp_erfc_with<S: Simd>(s: S, q: S::f64s, eq: S::f64s, y: S::f64s, r: Ranges<S>) -> S::f64s {
+    let f = factor(s, y, r);
+    let e = if any(s, s.or_m64s(r.mid, r.tail)) {
+        s.select_f64s(r.small, eq, exp_neg(s, s.add_f64s(q, s.mul_f64s(y, y))))
+    } else {
+        eq
+    };
+    s.mul_f64s(e, f)
+}
+
 /// e^{−q}·erfc(y) for y ≥ 0, q ≥ 0, in lanes (module docs).
 #[inline(always)]
 fn exp_erfc<S: Simd>(s: S, q: S::f64s, y: S::f64s) -> S::f64s {
-    let (thresh, four) = (s.splat_f64s(THRESH), s.splat_f64s(4.0));
-    let small = s.less_than_or_equal_f64s(y, thresh);
-    let mid = s.and_m64s(
-        s.greater_than_f64s(y, thresh),
-        s.less_than_or_equal_f64s(y, four),
-    );
-    let tail = s.and_m64s(
-        s.greater_than_f64s(y, four),
-        s.less_than_f64s(y, s.splat_f64s(XBIG)),
-    );
-    let mut f = s.splat_f64s(0.0);
-    if any(s, small) {
-        f = s.select_f64s(small, one_minus_erf_small(s, y), f);
-    }
-    if any(s, mid) {
-        f = s.select_f64s(mid, erfc_mid(s, y), f);
-    }
-    if any(s, tail) {
-        f = s.select_f64s(tail, erfc_tail(s, y), f);
-    }
-    let a = s.select_f64s(small, q, s.add_f64s(q, s.mul_f64s(y, y)));
-    s.mul_f64s(exp_neg(s, a), f)
+    let r = ranges(s, y);
+    let eq = if any(s, r.small) {
+        exp_neg(s, q)
+    } else {
+        s.splat_f64s(0.0)
+    };
+    exp_erfc_with(s, q, eq, y, r)
 }
 
 /// e^{−q}·½[erf(x2) − erf(x1)] for x1 ≤ x2, q ≥ 0, in lanes: the scalar `gauss_axial`'s three
-/// branches blended by masks (module docs).
+/// branches blended by masks (module docs). e^{−q} is computed once, if some lane needs it
+/// (a small-range E or the branch x1 < 0 < x2); the lanes' values are those of [`exp_erfc`].
 #[inline(always)]
 fn gauss_axial<S: Simd>(s: S, q: S::f64s, x1: S::f64s, x2: S::f64s) -> S::f64s {
     let (half, zero) = (s.splat_f64s(0.5), s.splat_f64s(0.0));
-    let eu = exp_erfc(s, q, s.abs_f64s(x1));
-    let ev = exp_erfc(s, q, s.abs_f64s(x2));
+    let (u, v) = (s.abs_f64s(x1), s.abs_f64s(x2));
+    let (ru, rv) = (ranges(s, u), ranges(s, v));
+    let across = s.and_m64s(s.less_than_f64s(x1, zero), s.greater_than_f64s(x2, zero));
+    let eq = if any(s, s.or_m64s(s.or_m64s(ru.small, rv.small), across)) {
+        exp_neg(s, q)
+    } else {
+        zero
+    };
+    let eu = exp_erfc_with(s, q, eq, u, ru);
+    let ev = exp_erfc_with(s, q, eq, v, rv);
     // x1 ≥ 0: ½[E(x1) − E(x2)]; x2 ≤ 0 (so x1 < 0): ½[E(−x2) − E(−x1)].
     let right = s.greater_than_or_equal_f64s(x1, zero);
-    let mut out = s.select_f64s(
+    let out = s.select_f64s(
         right,
         s.mul_f64s(half, s.sub_f64s(eu, ev)),
         s.mul_f64s(half, s.sub_f64s(ev, eu)),
     );
-    // x1 < 0 < x2: e^{−q} − ½[E(−x1) + E(x2)]; e^{−q} only when some lane needs it.
-    let across = s.and_m64s(s.less_than_f64s(x1, zero), s.greater_than_f64s(x2, zero));
-    if any(s, across) {
-        let r3 = s.sub_f64s(exp_neg(s, q), s.mul_f64s(half, s.add_f64s(eu, ev)));
-        out = s.select_f64s(across, r3, out);
-    }
-    out
+    // x1 < 0 < x2: e^{−q} − ½[E(−x1) + E(x2)].
+    let r3 = s.sub_f64s(eq, s.mul_f64s(half, s.add_f64s(eu, ev)));
+    s.select_f64s(across, r3, out)
 }
 
 /// The row loop of one segment (module docs): adds ω at (x0 + i·hx, y, z), i ∈ i0..=i1, to
