@@ -72,16 +72,17 @@ fn x_samples() -> Vec<f64> {
 /// and the tail, for q from 0 to beyond the underflow of exp.
 ///
 /// Both compute e^{−a}·F with bitwise the same argument a (q, or q + x² rounded the same
-/// way); the small and middle ranges evaluate F with the same operations, the tail with one
-/// division instead of three (a few ulp), and the lane exp is within ≈ 1 ulp of the standard
-/// library's. Measured (AVX2, Zen 3): 4.4e−16 relative. Asserted: 1e−14 relative where the
+/// way); the lanes evaluate Cody's polynomials by Estrin's scheme with fused multiply-adds
+/// (the scalar code by Horner's, unfused) and the tail with one division instead of three, a
+/// few ulp apart, and the lane exp is within ≈ 1 ulp of the standard library's. Measured
+/// (AVX2, Zen 3): 1.05e−15 relative (4.7ε). Asserted: 1e−14 relative where the
 /// scalar value is ≥ 1e−300 (the brief's accuracy target; the difference is a few ulp), below
 /// 1e−300 both within 1e−300 of each other, and exactly 0 where the scalar value is 0.
 ///
 /// Against `libm` (e^{−q} from `libm::exp`, erfc from `libm::erfc`, where the product is a
 /// normal number and x ≤ 26): the fused form's own error is the rounding of a = q + x²,
 /// ≈ a·ε/2 relative (Cody's split of x² is not applied to the fused argument, see `erf.rs`),
-/// so the tolerance is 8ε + a·ε. Measured: see the printed line.
+/// so the tolerance is 8ε + a·ε. Measured: 1.02e−13 relative (at a ≈ 700, within a·ε).
 #[test]
 fn lane_exp_erfc_matches_scalar_and_libm() {
     let xs = x_samples();
@@ -188,7 +189,7 @@ fn axial_cases() -> Vec<(f64, f64, f64)> {
 /// The tolerance of lane against scalar `gauss_axial`: 1e−14 of the value, plus 8ε of the
 /// magnitude of the terms whose difference it is — ½[E(|x1|) + E(|x2|)] on the branches
 /// x1 ≥ 0 and x2 ≤ 0, e^{−q} on x1 < 0 < x2 (e^{−q} − ½[E(−x1) + E(x2)]). Each term is
-/// computed to a few ulp by both (the lane E within 4ε of the scalar one, measured 3.3ε; the
+/// computed to a few ulp by both (the lane E within 4.7ε of the scalar one, measured; the
 /// lane e^{−q} within an ulp of the standard library's), so where the terms nearly cancel
 /// (x1 ≈ x2 on one side, or a short segment across ξ = 0) both results carry an absolute
 /// error of a few ulp of the terms, whatever their own size: the scalar value is no better
@@ -206,7 +207,8 @@ fn axial_tol(q: f64, x1: f64, x2: f64, want: f64) -> f64 {
 /// where the terms do not cancel; exactly 0 where the scalar is 0) and against the direct formula with `libm` (e^{−q}·½[erf(x2) − erf(x1)], where
 /// |x1|, |x2| ≤ 6 so that erf's differences keep their accuracy: 2e−15·e^{−q} + 1e−13 of the
 /// value, the scalar kernel's unit test's bound plus the fused argument's rounding).
-/// Measured (AVX2, Zen 3): see the printed line.
+/// Measured (AVX2, Zen 3): 1.6e−15 relative where the terms do not cancel, at most 0.35 of
+/// the tolerance anywhere; 1.4e−15·e^{−q} from `libm`.
 #[test]
 fn lane_gauss_axial_matches_scalar_and_libm_on_three_branches() {
     let cases = axial_cases();
@@ -358,7 +360,7 @@ fn scalar_path_is_bitwise_the_code_before_the_lanes() {
 /// [`axial_tol`]), each point sums ≤ 120 terms in the same order, so the difference is below
 /// 120·(1e−14 + 4ε)·peak + the sums' rounding ≈ 1.3e−12·peak: asserted 2e−12·peak per component.
 /// Against `vorticity_at` with the 9σ cutoff (dropped part ≤ Σ|Γ|/(πσ²)·e^{−81}, nothing in
-/// f64) the same bound holds. Measured: see the printed line.
+/// f64) the same bound holds. Measured (AVX2, Zen 3): 3.2e−16 of the peak for both.
 #[test]
 fn grid_lanes_match_scalar_path_and_unbinned_reference() {
     let (s, g) = wake_case();
