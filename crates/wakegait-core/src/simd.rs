@@ -1,7 +1,9 @@
 //! The SIMD path of the hot loops, chosen once per process (DESIGN.md §6, "Vector paths").
 //!
 //! The Biot–Savart kernels and the treecode are written once over lanes (`biot_savart::lanes`)
-//! and compiled for each instruction set; which one runs is decided here, once, and cached:
+//! and compiled for each instruction set, and so is the field's vorticity row loop
+//! (`field/vorticity_lanes.rs`: pulp `V3` on the AVX2 and AVX-512 paths, `Neon`, or the scalar
+//! loop); which one runs is decided here, once, and cached:
 //!
 //! | path | lanes f64 / f32 | CPUs |
 //! |---|---|---|

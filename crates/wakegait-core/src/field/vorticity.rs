@@ -421,7 +421,7 @@ pub fn gauss_axial(q: f64, x1: f64, x2: f64) -> f64 {
     }
 }
 
-/// [`gauss_axial`] over slices (`out[i]` = gauss_axial(q[i], x1[i], x2[i]), x1 ≤ x2, q ≥ 0) on
+/// [`gauss_axial`] over slices (`out[i] = gauss_axial(q[i], x1[i], x2[i])`, x1 ≤ x2, q ≥ 0) on
 /// the SIMD lanes of `path` (`SimdPath::Scalar`: the scalar function): the arithmetic of the
 /// grid's row loop, for its tests. Errors if this CPU does not support `path`.
 ///
