@@ -55,7 +55,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .iter()
         .zip(&forces[1])
         .fold(0.0_f64, |m, (a, b)| m.max((a - b).norm()));
-    println!("  f32 against f64 sums: max |dF| {diff:.3e} N = {:.2e} of the peak |F|", diff / peak);
+    println!(
+        "  f32 against f64 sums: max |dF| {diff:.3e} N = {:.2e} of the peak |F|",
+        diff / peak
+    );
     if std::env::args().nth(1).as_deref() == Some("ptera") {
         return Ok(());
     }

@@ -128,19 +128,19 @@ impl Default for VorticityMethod {
 impl VorticityMethod {
     /// Gaussian filaments consistent with a velocity core model, unfloored: σ = r_c, the
     /// default cutoff, floor 0 (the closed form everywhere within the cutoff; exact for a
-    /// Lamb–Oseen core far from segment ends, an approximation for Vatistas). `None` for the
+    /// Lamb–Oseen core far from segment ends, an approximation for Vatistas and Scully). `None` for the
     /// singular kernel, whose vorticity is concentrated on the lines. The figures use
     /// [`FieldParams::for_core`] (with the default floor) instead.
     pub fn gaussian_for_core(core: CoreModel) -> Option<Self> {
         match core {
             CoreModel::None => None,
-            CoreModel::LambOseen { radius } | CoreModel::Vatistas { radius } => {
-                Some(Self::GaussianFilament {
-                    sigma: radius,
-                    cutoff_sigmas: DEFAULT_CUTOFF_SIGMAS,
-                    floor: 0.0,
-                })
-            }
+            CoreModel::LambOseen { radius }
+            | CoreModel::Vatistas { radius }
+            | CoreModel::Scully { radius } => Some(Self::GaussianFilament {
+                sigma: radius,
+                cutoff_sigmas: DEFAULT_CUTOFF_SIGMAS,
+                floor: 0.0,
+            }),
         }
     }
 
@@ -189,7 +189,9 @@ impl FieldParams {
             } => VorticityMethod::GaussianFilament {
                 sigma: match core {
                     CoreModel::None => sigma,
-                    CoreModel::LambOseen { radius } | CoreModel::Vatistas { radius } => radius,
+                    CoreModel::LambOseen { radius }
+                    | CoreModel::Vatistas { radius }
+                    | CoreModel::Scully { radius } => radius,
                 },
                 cutoff_sigmas,
                 floor,
@@ -203,7 +205,9 @@ impl FieldParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         match self.core {
             CoreModel::None => {}
-            CoreModel::LambOseen { radius } | CoreModel::Vatistas { radius } => {
+            CoreModel::LambOseen { radius }
+            | CoreModel::Vatistas { radius }
+            | CoreModel::Scully { radius } => {
                 ParamError::check_positive("field.core.radius", radius)?
             }
         }

@@ -387,14 +387,9 @@ impl Lattice {
             }
         };
         (0..ne)
-            .map(|e| match core {
-                CoreModel::Vatistas { radius } => CoreModel::Vatistas {
-                    radius: radius_of(radius, e),
-                },
-                CoreModel::LambOseen { radius } => CoreModel::LambOseen {
-                    radius: radius_of(radius, e),
-                },
-                other => other,
+            .map(|e| match core.radius() {
+                Some(radius) => core.with_radius(radius_of(radius, e)),
+                None => core,
             })
             .collect()
     }

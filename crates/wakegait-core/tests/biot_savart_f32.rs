@@ -32,11 +32,12 @@ use wakegait_core::fixtures::{scaled_targets, target_stride, wake_sheet_case};
 /// f32 unit roundoff 2⁻²⁴.
 const U: f64 = 1.0 / 16_777_216.0;
 
-/// The three core models at the wake's default core radius r_c = 0.01 m.
-const MODELS: [(&str, CoreModel); 3] = [
+/// The four core models at the wake's default core radius r_c = 0.01 m.
+const MODELS: [(&str, CoreModel); 4] = [
     ("none", CoreModel::None),
     ("lamb-oseen", CoreModel::LambOseen { radius: 0.01 }),
     ("vatistas", CoreModel::Vatistas { radius: 0.01 }),
+    ("scully", CoreModel::Scully { radius: 0.01 }),
 ];
 
 /// Arithmetic error alone, relative to max |u|: 32 u ≈ 1.9e-6. The f32 block sums of 64 terms
@@ -357,7 +358,8 @@ fn finite_and_bounded_near_the_core() {
     // from its line at its midpoint, near its ends and beyond them, plus points 1e-9 m from
     // the end points. Everything must be finite. The regularized models are bounded by the
     // infinite line's peak: Lamb–Oseen 0.6382·Γ/(2π r_c), Vatistas (n = 2) max ρ/√(r_c⁴ + ρ⁴)
-    // = 1/(√2 r_c) → 0.7072·Γ/(2π r_c); allowed 1e-4 above (f32 rounding, ≲ 1e-5 of the
+    // = 1/(√2 r_c) → 0.7072·Γ/(2π r_c), Scully max ρ/(ρ² + r_c²) = 1/(2 r_c) → 0.5·Γ/(2π r_c);
+    // allowed 1e-4 above (f32 rounding, ≲ 1e-5 of the
     // peak by the error model, ≪ that). Near the regularized core the f32 result must also
     // match f64 within the error model (representation + ARITH_TOL of the peak).
     let rc = 0.01;
@@ -411,6 +413,7 @@ fn finite_and_bounded_near_the_core() {
         let peak = match core {
             CoreModel::LambOseen { .. } => 0.6382 * v0,
             CoreModel::Vatistas { .. } => 0.7072 * v0,
+            CoreModel::Scully { .. } => 0.5 * v0,
             CoreModel::None => continue,
         };
         let f64v = f64_ref(&segs, &pts, core);
@@ -715,6 +718,7 @@ fn throughput_f32_vs_f64() {
         CoreModel::LambOseen { radius: 0.01 },
         CoreModel::LambOseen { radius: 10.0 },
         CoreModel::Vatistas { radius: 0.01 },
+        CoreModel::Scully { radius: 0.01 },
         CoreModel::None,
     ] {
         let (mut t32, mut t64) = (f64::INFINITY, f64::INFINITY);

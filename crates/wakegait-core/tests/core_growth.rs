@@ -44,16 +44,14 @@ fn per_segment_radius_equal_to_the_model_radius_changes_nothing() {
     for core in [
         CoreModel::LambOseen { radius: 0.01 },
         CoreModel::Vatistas { radius: 0.01 },
+        CoreModel::Scully { radius: 0.01 },
     ] {
         let mut plain = vec![[0.0; 3]; pts.len()];
         let mut per = vec![[0.0; 3]; pts.len()];
         segs.core_radius.clear();
         induced_velocity(&segs, &pts, core, &mut plain);
         segs.core_radius = vec![0.01; segs.len()];
-        let other = match core {
-            CoreModel::LambOseen { .. } => CoreModel::LambOseen { radius: 0.5 },
-            _ => CoreModel::Vatistas { radius: 0.5 },
-        };
+        let other = core.with_radius(0.5);
         induced_velocity(&segs, &pts, other, &mut per);
         assert_eq!(plain, per, "{core:?}");
         segs.core_radius.clear();

@@ -9,11 +9,12 @@ use wakegait_core::biot_savart::{
 use wakegait_core::fixtures::kernel_throughput_case;
 use wakegait_core::simd::{SimdPath, supported_paths};
 
-const CORES: [CoreModel; 4] = [
+const CORES: [CoreModel; 5] = [
     CoreModel::None,
     CoreModel::LambOseen { radius: 0.01 },
     CoreModel::LambOseen { radius: 1.0 },
     CoreModel::Vatistas { radius: 0.02 },
+    CoreModel::Scully { radius: 0.02 },
 ];
 
 fn reference(segs: &Segments, pts: &Points, core: CoreModel) -> Vec<[f64; 3]> {

@@ -93,8 +93,17 @@ fn check_case(name: &str, segs: &Segments, pts: &Points, core: CoreModel) -> Vec
             "{name}, {core:?}, tolerance {tol:e}: max error / max |u| = {err:e} ({stats:?})"
         );
         // The treecode must actually use expansions (otherwise this test proves nothing).
+        // Scully's core changes the singular field by 1 − g = r_c²/(ρ² + r_c²) ≈ (r_c/ρ)²,
+        // 1 % at ρ = 10 r_c (Vatistas: ≈ (r_c/ρ)⁴/2), so its regularization criterion keeps
+        // a 1 m cloud with r_c = 0.01 m in the near field below 1e-2: expansions are asked
+        // of it at 1e-2 only.
+        let far_from = if matches!(core, CoreModel::Scully { .. }) {
+            1e-2
+        } else {
+            1e-4
+        };
         assert!(
-            stats.far_evaluations > 0 || tol < 1e-4,
+            stats.far_evaluations > 0 || tol < far_from,
             "{name} {core:?} {tol:e}: no far field used"
         );
         all.push(stats);
@@ -112,6 +121,7 @@ fn random_cloud_meets_tolerance() {
         CoreModel::default(),
         CoreModel::None,
         CoreModel::Vatistas { radius: 0.01 },
+        CoreModel::Scully { radius: 0.01 },
     ] {
         check_case("random cloud", &segs, &pts, core);
     }

@@ -73,10 +73,11 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-const MODELS: [CoreModel; 3] = [
+const MODELS: [CoreModel; 4] = [
     CoreModel::None,
     CoreModel::LambOseen { radius: 0.01 },
     CoreModel::Vatistas { radius: 0.01 },
+    CoreModel::Scully { radius: 0.01 },
 ];
 
 /// The fast kernel for a single segment at a single point.
@@ -110,6 +111,7 @@ fn core_factor(core: CoreModel, rho: f64) -> f64 {
         CoreModel::None => 1.0,
         CoreModel::LambOseen { radius } => 1.0 - (-(rho * rho) / (radius * radius)).exp(),
         CoreModel::Vatistas { radius } => rho * rho / (radius.powi(4) + rho.powi(4)).sqrt(),
+        CoreModel::Scully { radius } => rho * rho / (rho * rho + radius * radius),
     }
 }
 
@@ -308,14 +310,17 @@ fn regularized_kernels_finite_and_bounded_at_singular_points() {
     }
     // |u| = Γ/(4πρ)|cos θ1 − cos θ2| g(ρ) ≤ Γ/(2π) · max_ρ g(ρ)/ρ:
     // Lamb–Oseen: max (1 − e^{−s²})/s at s = ρ/r_c = 1.12091 is 0.638/r_c;
-    // Vatistas: max ρ/√(r_c⁴ + ρ⁴) = 1/(√2 r_c) at ρ = r_c.
+    // Vatistas: max ρ/√(r_c⁴ + ρ⁴) = 1/(√2 r_c) at ρ = r_c;
+    // Scully: max ρ/(ρ² + r_c²) = 1/(2 r_c) at ρ = r_c.
     let bound_lo =
         g / (2.0 * PI * rc) * (1.0 - (-LAMB_OSEEN_ALPHA).exp()) / LAMB_OSEEN_ALPHA.sqrt();
     let bound_va = g / (2.0 * PI * rc) / 2f64.sqrt();
+    let bound_sc = g / (4.0 * PI * rc);
     for &p in &pts {
         for (core, bound) in [
             (CoreModel::LambOseen { radius: rc }, bound_lo),
             (CoreModel::Vatistas { radius: rc }, bound_va),
+            (CoreModel::Scully { radius: rc }, bound_sc),
             (CoreModel::None, f64::INFINITY),
         ] {
             for u in [
@@ -373,6 +378,55 @@ fn regularized_equals_singular_far_from_the_core() {
         1e-13,
         0.0
     );
+}
+
+#[test]
+fn scully_line_vortex_profile_and_peak() {
+    // Scully (Vatistas n = 1): an infinite line vortex has u_θ = Γ/(2π) · ρ/(ρ² + r_c²),
+    // peak Γ/(4π r_c) at ρ = r_c. A segment from −L to L, L = 100 m, stands in for the line:
+    // at its middle the finite-length factor is L/√(L² + ρ²) = 1 − ρ²/(2L²) ≥ 1 − 5e-7 for
+    // ρ ≤ 0.1 m, and the Scully factor of the segment is exactly that of the line (it depends
+    // on the distance from the line only), so 1e-6 relative covers the profile; round-off is
+    // ≲ ε |r1||r2|/|r1×r2| ≈ 1e-16 · L/ρ ≤ 1e-11.
+    let rc = 0.01;
+    let (l, g) = (100.0, 1.3);
+    let core = CoreModel::Scully { radius: rc };
+    let (a, b) = ([0.0, 0.0, -l], [0.0, 0.0, l]);
+    let exact = |rho: f64| g / (2.0 * PI) * rho / (rho * rho + rc * rc);
+    for s in [0.01, 0.1, 0.5, 0.9, 1.0, 1.1, 2.0, 5.0, 10.0] {
+        let rho = s * rc;
+        let p = [rho, 0.0, 0.0];
+        for u in [
+            segment_velocity(a, b, g, p, core),
+            fast_one(a, b, g, p, core),
+        ] {
+            // Right-hand rule about +z at +x: the velocity is +y.
+            assert_close!(u[1], exact(rho), 1e-6, 0.0, "ρ = {s} r_c");
+            assert_close!(u[0], 0.0, 0.0, 1e-12 * exact(rho));
+            assert_close!(u[2], 0.0, 0.0, 1e-12 * exact(rho));
+        }
+    }
+    // The peak by golden-section search on the vector kernel: at ρ = r_c (a flat maximum,
+    // |u| resolved to ~1e-16, so ρ to ~1e-8 relative; 1e-6), of Γ/(4π r_c) (1e-6, the
+    // finite-length factor).
+    let speed = |rho: f64| norm(fast_one(a, b, g, [rho, 0.0, 0.0], core));
+    let (mut lo, mut hi) = (0.5 * rc, 2.0 * rc);
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        let m1 = hi - phi * (hi - lo);
+        let m2 = lo + phi * (hi - lo);
+        if speed(m1) < speed(m2) {
+            lo = m1;
+        } else {
+            hi = m2;
+        }
+    }
+    assert_close!(0.5 * (lo + hi) / rc, 1.0, 1e-6, 0.0);
+    assert_close!(speed(rc), g / (4.0 * PI * rc), 1e-6, 0.0);
+    // Far from the core the factor is 1 − r_c²/ρ² + O(ρ⁻⁴): at ρ = 100 r_c, 1/(1 + 1e-4).
+    let p = [100.0 * rc, 0.0, 0.0];
+    let ratio = norm(fast_one(a, b, g, p, core)) / norm(fast_one(a, b, g, p, CoreModel::None));
+    assert_close!(ratio, 1.0 / (1.0 + 1e-4), 1e-12, 0.0);
 }
 
 #[test]

@@ -66,3 +66,29 @@ fn the_mount_follows_the_preset_unless_named() {
         "wing.span"
     );
 }
+
+/// `wake.core_model` takes every core of the kernels, each with `wake.core_radius` (the same
+/// radius key for Lamb–Oseen, Vatistas and Scully); an unknown name is an error that lists the
+/// allowed values.
+#[test]
+fn every_core_model_parses_and_an_unknown_one_lists_the_allowed_values() {
+    use wakegait_core::biot_savart::CoreModel;
+    for (name, want) in [
+        ("lamb-oseen", CoreModel::LambOseen { radius: 0.004 }),
+        ("vatistas", CoreModel::Vatistas { radius: 0.004 }),
+        ("scully", CoreModel::Scully { radius: 0.004 }),
+        ("none", CoreModel::None),
+    ] {
+        let c = one(&format!(
+            "[wake]\ncore_model = \"{name}\"\ncore_radius = 0.004\ncore_growth = \"none\"\nrollup = false\n"
+        ));
+        assert_eq!(c.params.wake.core, want, "{name}");
+    }
+    let e = parse_cases("[wake]\ncore_model = \"rankine\"\n")
+        .unwrap_err()
+        .to_string();
+    for allowed in ["lamb-oseen", "vatistas", "scully", "none"] {
+        assert!(e.contains(allowed), "{e}");
+    }
+    assert!(e.contains("rankine") && e.contains("core_model"), "{e}");
+}

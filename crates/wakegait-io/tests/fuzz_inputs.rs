@@ -80,6 +80,7 @@ fn random_value(rng: &mut Rng) -> toml::Value {
                 "three-axes",
                 "kinetic-sculpture",
                 "lamb-oseen",
+                "scully",
                 "nelder-mead",
                 "grid",
                 "bat-reference",

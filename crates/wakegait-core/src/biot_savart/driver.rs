@@ -40,6 +40,8 @@ pub(crate) enum Model {
     LambOseen,
     /// Vatistas n = 2 core.
     Vatistas,
+    /// Scully (Vatistas n = 1) core; no AVX-512 body (the AVX-512 path runs AVX2's).
+    Scully,
 }
 
 /// [`Model::None`] as a const-generic parameter of the kernel bodies.
@@ -48,6 +50,8 @@ pub(crate) const MODEL_NONE: u8 = 0;
 pub(crate) const MODEL_LAMB_OSEEN: u8 = 1;
 /// [`Model::Vatistas`] as a const-generic parameter.
 pub(crate) const MODEL_VATISTAS: u8 = 2;
+/// [`Model::Scully`] as a const-generic parameter.
+pub(crate) const MODEL_SCULLY: u8 = 3;
 
 /// Instruction set request: `Auto` takes the process's path ([`crate::simd::simd_path`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,6 +74,25 @@ impl Isa {
             Isa::Scalar => crate::simd::SimdPath::Scalar,
             Isa::Path(p) => p,
         }
+    }
+
+    /// The path for the kernels of `model`: [`Isa::path`], except that a model without an
+    /// AVX-512 body ([`Model::has_avx512_body`]) runs AVX2 in place of AVX-512
+    /// ([`crate::simd::without_avx512`]).
+    pub(crate) fn path_for(self, model: Model) -> crate::simd::SimdPath {
+        if model.has_avx512_body() {
+            self.path()
+        } else {
+            crate::simd::without_avx512(self.path())
+        }
+    }
+}
+
+impl Model {
+    /// False for the Scully model, whose sums run the AVX2 body on an AVX-512 host (module
+    /// docs of [`crate::simd`]).
+    pub(crate) fn has_avx512_body(self) -> bool {
+        !matches!(self, Model::Scully)
     }
 }
 
@@ -107,7 +130,7 @@ pub(crate) struct Consts<V> {
     pub(crate) xmax: V,
     /// Above this x, 1 − e^{−x} rounds to exactly 1 and the exponential is skipped.
     pub(crate) xfast: V,
-    /// Vatistas cap on x (f32).
+    /// Vatistas and Scully cap on x (f32).
     pub(crate) xcap: V,
 }
 

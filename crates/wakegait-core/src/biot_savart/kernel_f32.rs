@@ -7,7 +7,7 @@
 //! u = Γ/(4π) · g(ρ) (r1×r2)/|r1×r2|² · r0·(r1/|r1| − r2/|r2|),
 //!
 //! ρ = |r1×r2|/ℓ the distance from the segment's infinite line, ℓ = |r0| (Katz & Plotkin 2001,
-//! *Low-Speed Aerodynamics*, 2nd ed., ch. 10), with the same three [`CoreModel`]s, the same
+//! *Low-Speed Aerodynamics*, 2nd ed., ch. 10), with the same four [`CoreModel`]s, the same
 //! g(ρ) and the same treatment of radius ≤ 0 or non-finite (= no core). Only the scaling of
 //! the core factor differs, to stay inside the f32 range: with x = |r1×r2|² k and
 //! m1 = Γ k/(4π),
@@ -17,6 +17,11 @@
 //! | [`CoreModel::None`] | 1/ℓ⁴, x = (ρ/ℓ)² | Γ/(4π)/(‖r1×r2‖² + 10⁻³⁰) where x > 10⁻²⁴ (the f64 kernel's on-line test), else 0 |
 //! | [`CoreModel::LambOseen`] | 1/(ℓ² r_c²), x = ρ²/r_c² | m1 (1 − e^{−x})/x |
 //! | [`CoreModel::Vatistas`] | 1/(ℓ² r_c²), x = ρ²/r_c² | m1/√(1 + x²) |
+//! | [`CoreModel::Scully`] | 1/(ℓ² r_c²), x = ρ²/r_c² | m1/(1 + x) |
+//!
+//! (Scully, like Vatistas, caps x at 10¹⁸ so that 1 + x stays finite; it has no AVX-512 body
+//! and runs the AVX2 (pulp `V3`) instantiation of the one-division stages on an AVX-512 host,
+//! see [`crate::simd`].)
 //!
 //! For the singular model beyond the segment's ends (d1 = r0·r1 and d2 = r0·r2 of the same
 //! sign) the product with the dot factor is evaluated in the cancellation-free form that follows
@@ -120,7 +125,7 @@
 //! Units: positions \[m\], circulation [m²/s], velocity \[m/s\], core radius \[m\].
 
 use super::driver::{
-    self, Body, Consts, F32_LANES as LANES, Geom, Isa, MODEL_LAMB_OSEEN, MODEL_NONE,
+    self, Body, Consts, F32_LANES as LANES, Geom, Isa, MODEL_LAMB_OSEEN, MODEL_NONE, MODEL_SCULLY,
     MODEL_VATISTAS, Model, VectorKernel,
 };
 use super::lanes::{Lanes, Scalar};
@@ -168,7 +173,7 @@ pub(super) struct Prepared32 {
 }
 
 impl Prepared32 {
-    /// m1 and k per model: None m1 = Γ/(4π), k = 1/ℓ⁴; Lamb–Oseen and Vatistas
+    /// m1 and k per model: None m1 = Γ/(4π), k = 1/ℓ⁴; Lamb–Oseen, Vatistas and Scully
     /// m1 = Γ k/(4π), k = 1/(ℓ² r_c²). ℓ is that of the f32 end points. Degenerate segments
     /// (f32 end points equal or not finite, k or m1 not finite in f32) get all-zero constants
     /// and contribute exactly 0.
@@ -189,6 +194,7 @@ impl Prepared32 {
         let model = match (core, rc) {
             (CoreModel::LambOseen { .. }, Some(_)) => Model::LambOseen,
             (CoreModel::Vatistas { .. }, Some(_)) => Model::Vatistas,
+            (CoreModel::Scully { .. }, Some(_)) => Model::Scully,
             _ => Model::None,
         };
         let rc = rc.unwrap_or(0.0);
@@ -226,7 +232,7 @@ impl Prepared32 {
 
     /// Adds to `acc` the velocity at the targets `p` of all segments, in index order.
     fn accumulate(&self, p: &TargetLanes, acc: &mut AccLanes, isa: Isa) {
-        match isa.path() {
+        match isa.path_for(self.model) {
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx512 => {
                 // SAFETY: the path is only selected when the CPU supports AVX-512F.
@@ -341,6 +347,11 @@ impl<const N: usize> Body<f32, N> for F32 {
                 }
                 g.m1.mul(h).mul(g.d1)
             }
+            MODEL_SCULLY => {
+                // x = ρ²/r_c² (capped so that 1 + x stays finite); m1/(1 + x).
+                let x = g.c2.mul(g.m2).min(c.xcap);
+                g.m1.mul(x.add(c.one).recip()).mul(g.d1)
+            }
             _ => {
                 // x = ρ²/r_c² (capped so that 1 + x² stays finite); m1/√(1 + x²).
                 let x = g.c2.mul(g.m2).min(c.xcap);
@@ -357,7 +368,7 @@ impl<const N: usize> Body<f32, N> for F32 {
 ///
 /// m1 h(x)·dot = m1 · (1 − e^{−x})(d1 q2 − d2 q1) / max(x q1 q2, tiny)
 ///
-/// (Vatistas: x q1 q2 → q1 q2 √(1 + x²)). The floor changes a value only where
+/// (Vatistas: x q1 q2 → q1 q2 √(1 + x²); Scully: → q1 q2 (1 + x)). The floor changes a value only where
 /// x q1 q2 < 10⁻³⁰ (ρ ≲ 10⁻¹³ r_c for targets within metres, far below the f32 resolution of
 /// the coordinates); m1 multiplies last so that no intermediate leaves the f32 range before
 /// the result does. The singular model keeps [`F32`]'s cancellation-free form.
@@ -396,6 +407,10 @@ impl<const N: usize> Body<f32, N> for F32OneDiv {
                 };
                 g.m1.mul(num.div(den))
             }
+            MODEL_SCULLY => {
+                let x = g.c2.mul(g.m2).min(c.xcap);
+                g.m1.mul(g.d1.div(x.add(c.one).mul(g.n1sq).max(c.tiny)))
+            }
             _ => {
                 let x = g.c2.mul(g.m2).min(c.xcap);
                 let w = x.mul_add(x, c.one).sqrt();
@@ -433,6 +448,7 @@ pub(super) fn accumulate_body<V: Lanes<f32, N>, const N: usize, B: Body<f32, N>>
         Model::None => accumulate_model::<V, N, B, MODEL_NONE>(coef, ranges, p, acc),
         Model::LambOseen => accumulate_model::<V, N, B, MODEL_LAMB_OSEEN>(coef, ranges, p, acc),
         Model::Vatistas => accumulate_model::<V, N, B, MODEL_VATISTAS>(coef, ranges, p, acc),
+        Model::Scully => accumulate_model::<V, N, B, MODEL_SCULLY>(coef, ranges, p, acc),
     }
 }
 

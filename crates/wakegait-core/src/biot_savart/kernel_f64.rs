@@ -9,6 +9,7 @@
 //! | singular | Γ/(4π) | 10⁻²⁴ ℓ⁴ | m1/|r1×r2|² where |r1×r2|² > m2, else 0 |
 //! | Lamb–Oseen | Γ k/(4π) | k = 1/(ℓ² r_c²) | m1 (1 − e^{−x})/x, x = |r1×r2|² k = ρ²/r_c² |
 //! | Vatistas | Γ/(4π) | ℓ⁴ r_c⁴ | m1/√(|r1×r2|⁴ + m2) |
+//! | Scully (Vatistas n = 1) | Γ/(4π) | ℓ² r_c² | m1/(|r1×r2|² + m2), no square root |
 //!
 //! # Vector implementation
 //!
@@ -19,6 +20,10 @@
 //! are outside the core (x > 40), 1 − e^{−x} rounds to exactly 1.0 and the exponential is
 //! skipped: speed depends on the geometry, the bits do not. The segment loop is the shared
 //! three-stage pipeline of `driver`.
+//!
+//! The Scully model has no AVX-512 body: on an AVX-512 host it runs the AVX2 (pulp `V3`)
+//! instantiation of [`F64OneDiv`] ([`crate::simd`], "Models without an AVX-512 body"); its
+//! [`F64`] branch is compiled but only reached by the scalar-lane tests.
 //!
 //! Cost per 8 interactions, in 512-bit instructions on the two FMA ports: ≈ 55 (Lamb–Oseen
 //! outside the core, Vatistas, singular) and ≈ 75 (Lamb–Oseen inside the core). At the measured
@@ -32,7 +37,7 @@
 //! Units: positions \[m\], circulation [m²/s], velocity \[m/s\], core radius \[m\].
 
 use super::driver::{
-    self, Body, Consts, F64_LANES as LANES, Geom, Isa, MODEL_LAMB_OSEEN, MODEL_NONE,
+    self, Body, Consts, F64_LANES as LANES, Geom, Isa, MODEL_LAMB_OSEEN, MODEL_NONE, MODEL_SCULLY,
     MODEL_VATISTAS, Model, TargetLanes64 as TargetLanes, VectorKernel,
 };
 use super::lanes::{Lanes, Scalar};
@@ -58,7 +63,8 @@ impl Prepared {
     /// m1, m2 per model:
     /// * None: m1 = Γ/(4π), m2 = 10⁻²⁴ ℓ⁴ (on-line threshold of |r1×r2|²);
     /// * Lamb–Oseen: m1 = Γ/(4π)·k, m2 = k = 1/(ℓ² r_c²);
-    /// * Vatistas: m1 = Γ/(4π), m2 = ℓ⁴ r_c⁴.
+    /// * Vatistas: m1 = Γ/(4π), m2 = ℓ⁴ r_c⁴;
+    /// * Scully: m1 = Γ/(4π), m2 = ℓ² r_c².
     ///
     /// Zero-length segments get Γ = 0 and harmless constants, so they add exactly 0.
     pub(crate) fn new(segments: &Segments, core: CoreModel, parallel: bool) -> Self {
@@ -79,6 +85,7 @@ impl Prepared {
             CoreModel::None => Model::None,
             CoreModel::LambOseen { .. } => Model::LambOseen,
             CoreModel::Vatistas { .. } => Model::Vatistas,
+            CoreModel::Scully { .. } => Model::Scully,
         };
         let rc = core.radius().unwrap_or(0.0);
         let n = order.map_or(segments.len(), <[usize]>::len);
@@ -104,6 +111,7 @@ impl Prepared {
                     (gs * k, if k.is_finite() { k } else { 0.0 })
                 }
                 Model::Vatistas => (gs, l0sq * l0sq * rc.powi(4)),
+                Model::Scully => (gs, l0sq * rc * rc),
             };
             [a[0], a[1], a[2], r0[0], r0[1], r0[2], l0sq, m1, m2]
         };
@@ -134,7 +142,7 @@ impl Prepared {
         acc: &mut TargetLanes,
         isa: Isa,
     ) {
-        match isa.path() {
+        match isa.path_for(self.model) {
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx512 => {
                 // SAFETY: the path is only selected when the CPU supports AVX-512F.
@@ -201,6 +209,7 @@ impl<const N: usize> Body<f64, N> for F64 {
                 }
                 g.m1.mul(h)
             }
+            MODEL_SCULLY => g.m1.mul(g.c2.add(g.m2).max(k.tiny).recip()),
             _ => g.m1.mul(g.c2.mul_add(g.c2, g.m2).max(k.tiny).rsqrt()),
         };
         factor.mul(g.d1)
@@ -215,7 +224,8 @@ impl<const N: usize> Body<f64, N> for F64 {
 ///
 /// h(x)·dot = (1 − e^{−x})/x · (d1/q1 − d2/q2) = (1 − e^{−x}) (d1 q2 − d2 q1) / (x q1 q2)
 ///
-/// (Vatistas: x q1 q2 → q1 q2 √(|r1×r2|⁴ + m2)). The denominator is floored at tiny, which
+/// (Vatistas: x q1 q2 → q1 q2 √(|r1×r2|⁴ + m2); Scully: → q1 q2 (|r1×r2|² + m2), one
+/// division and no third square root). The denominator is floored at tiny, which
 /// changes a value only where x q1 q2 < 10⁻³⁰⁰, i.e. |r1×r2| ≲ 10⁻¹⁵⁰ m² (the interaction is
 /// 0 there to the last bit of any result). The singular model keeps [`F64`]'s form (its on-line
 /// threshold and 1/|r1×r2|² have no such floor). Measured on the AVX2 Zen 3: see README.
@@ -254,6 +264,10 @@ impl<const N: usize> Body<f64, N> for F64OneDiv {
                 };
                 g.m1.mul(num.div(den))
             }
+            MODEL_SCULLY => {
+                let w = g.c2.add(g.m2);
+                g.m1.mul(g.d1.div(w.mul(g.n1sq).max(k.tiny)))
+            }
             _ => {
                 let w = g.c2.mul_add(g.c2, g.m2).max(k.tiny).sqrt();
                 g.m1.mul(g.d1.div(w.mul(g.n1sq).max(k.tiny)))
@@ -291,6 +305,7 @@ pub(super) fn accumulate_body<V: Lanes<f64, N>, const N: usize, B: Body<f64, N>>
         Model::None => accumulate_model::<V, N, B, MODEL_NONE>(coef, ranges, p, acc),
         Model::LambOseen => accumulate_model::<V, N, B, MODEL_LAMB_OSEEN>(coef, ranges, p, acc),
         Model::Vatistas => accumulate_model::<V, N, B, MODEL_VATISTAS>(coef, ranges, p, acc),
+        Model::Scully => accumulate_model::<V, N, B, MODEL_SCULLY>(coef, ranges, p, acc),
     }
 }
 
@@ -429,6 +444,7 @@ mod tests {
             CoreModel::default(),
             CoreModel::LambOseen { radius: 1.0 },
             CoreModel::Vatistas { radius: 0.02 },
+            CoreModel::Scully { radius: 0.02 },
         ] {
             let prep = Prepared::new(&segs, core, false);
             let ranges = [0..100, 100..prep.len()];

@@ -19,15 +19,23 @@
 //! | [`CoreModel::None`] | 1 (0 on the line, where ‖r1×r2‖² < 10⁻²⁴ ℓ⁴) | – |
 //! | [`CoreModel::LambOseen`] (default) | 1 − exp(−ρ²/r_c²) | Lamb–Oseen vortex; DESIGN.md §6 |
 //! | [`CoreModel::Vatistas`] | ρ²/√(r_c⁴ + ρ⁴) | Vatistas, Kozel & Mih (1991), *Exp. Fluids* 11, n = 2 |
+//! | [`CoreModel::Scully`] | ρ²/(ρ² + r_c²) | Scully (1975), MIT ASRL TR 178-1; Vatistas, Kozel & Mih (1991), n = 1; PteraSoftware's core |
 //!
 //! The regularized kernels are written so that no division by |r1×r2|² remains:
 //! Lamb–Oseen: g/|r1×r2|² = h(x)/(ℓ² r_c²) with x = ρ²/r_c² and h(x) = (1 − e^{−x})/x, h(0) = 1;
-//! Vatistas: g/|r1×r2|² = 1/√(ℓ⁴ r_c⁴ + |r1×r2|⁴). Every model therefore returns a finite value
+//! Vatistas: g/|r1×r2|² = 1/√(ℓ⁴ r_c⁴ + |r1×r2|⁴); Scully: g/|r1×r2|² = 1/(|r1×r2|² + ℓ² r_c²)
+//! (no square root). Every model therefore returns a finite value
 //! everywhere: at the end points (velocity 0), on the segment's line (0), at zero distance and
 //! for zero-length segments (they induce nothing).
 //!
 //! A Lamb–Oseen line vortex has its peak tangential velocity at ρ = [`LAMB_OSEEN_PEAK_RADIUS`]·r_c
-//! = 1.12091 r_c, where v_max = 0.638 Γ/(2π r_c) (see [`LAMB_OSEEN_ALPHA`]).
+//! = 1.12091 r_c, where v_max = 0.638 Γ/(2π r_c) (see [`LAMB_OSEEN_ALPHA`]). An infinite
+//! Scully line vortex has u_θ = Γ/(2π) · ρ/(ρ² + r_c²), peak Γ/(4π r_c) at ρ = r_c.
+//!
+//! **AVX-512.** The Scully model has no AVX-512 body: on an AVX-512 host its sums (f64,
+//! f32 and the treecode's f32 near field) run the AVX2 + FMA (pulp `V3`) instantiation,
+//! which every AVX-512F CPU also supports ([`crate::simd`], "Models without an AVX-512
+//! body"); the other models keep their AVX-512 kernels.
 //!
 //! # Kernels and entry point
 //!
@@ -141,6 +149,7 @@ pub fn segment_velocity(
             let q = l0sq * l0sq * radius.powi(4);
             1.0 / (q + c2 * c2).max(TINY_SQ).sqrt()
         }
+        CoreModel::Scully { radius } => 1.0 / (c2 + l0sq * radius * radius).max(TINY_SQ),
     };
     let d1 = r0[0] * r1[0] + r0[1] * r1[1] + r0[2] * r1[2];
     let d2 = d1 - l0sq;

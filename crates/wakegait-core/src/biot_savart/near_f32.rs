@@ -23,6 +23,9 @@
 //! 64 segments per range (issue 17: the near field was f64 there, and the treecode on AVX2 spent
 //! ≈ 90 % of its time in it).
 //!
+//! The Scully model has no AVX-512 body: on an AVX-512 host its near field is laid out and run
+//! as on AVX2 (plain constants, pulp `V3`; [`crate::simd`], "Models without an AVX-512 body").
+//!
 //! Units: positions \[m\], circulation [m²/s], velocity \[m/s\].
 
 use super::driver::{F64_LANES, TargetLanes64};
@@ -60,7 +63,7 @@ impl PairedF32 {
         parallel: bool,
     ) -> Self {
         let p = super::kernel_f32::Prepared32::from_order(segments, core, Some(order), parallel);
-        let path = crate::simd::simd_path();
+        let path = super::driver::Isa::Auto.path_for(p.model);
         if path == crate::simd::SimdPath::Avx512 {
             let c = &p.coef;
             let pair = |i: usize| -> PairCoef {
@@ -125,8 +128,8 @@ impl PairedF32 {
 mod avx512 {
     use super::super::avx512_f32::Z;
     use super::super::driver::{
-        Body, Consts, F32_LANES, Geom, MODEL_LAMB_OSEEN, MODEL_NONE, MODEL_VATISTAS, Model,
-        stage_geom_with,
+        Body, Consts, F32_LANES, Geom, MODEL_LAMB_OSEEN, MODEL_NONE, MODEL_SCULLY, MODEL_VATISTAS,
+        Model, stage_geom_with,
     };
     use super::super::kernel_f32::{F32, ON_LINE, TINY, X_CAP, X_FAST, X_MAX, to_local};
     use super::super::lanes::Lanes;
@@ -264,6 +267,8 @@ mod avx512 {
             Model::None => ranges_model::<MODEL_NONE>(prep, ranges, &pv, &mut acc),
             Model::LambOseen => ranges_model::<MODEL_LAMB_OSEEN>(prep, ranges, &pv, &mut acc),
             Model::Vatistas => ranges_model::<MODEL_VATISTAS>(prep, ranges, &pv, &mut acc),
+            // Never laid out for AVX-512 (`from_order`); the arm keeps the match total.
+            Model::Scully => ranges_model::<MODEL_SCULLY>(prep, ranges, &pv, &mut acc),
         }
         for e in 0..3 {
             for l in 0..F64_LANES {
@@ -292,6 +297,7 @@ mod tests {
         for (core, bound) in [
             (CoreModel::LambOseen { radius: 0.01 }, 2e-5),
             (CoreModel::Vatistas { radius: 0.01 }, 2e-5),
+            (CoreModel::Scully { radius: 0.01 }, 2e-5),
             (CoreModel::None, 1e-4),
         ] {
             let p32 = PairedF32::from_order(&segs, core, &order, false);

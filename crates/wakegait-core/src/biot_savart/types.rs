@@ -8,7 +8,10 @@
 //! The core models regularize the singular kernel by a factor g(ρ) of the distance ρ from the
 //! segment's line (table in [`crate::biot_savart`]): Lamb–Oseen 1 − exp(−ρ²/r_c²), the viscous
 //! line vortex whose peak velocity sits at ρ = √α r_c ([`LAMB_OSEEN_ALPHA`]); Vatistas n = 2,
-//! ρ²/√(r_c⁴ + ρ⁴) (Vatistas, Kozel & Mih 1991, *Exp. Fluids* 11).
+//! ρ²/√(r_c⁴ + ρ⁴) (Vatistas, Kozel & Mih 1991, *Exp. Fluids* 11); Scully, ρ²/(ρ² + r_c²)
+//! (Scully 1975, MIT ASRL TR 178-1; Vatistas, Kozel & Mih 1991 with n = 1), whose peak
+//! velocity Γ/(4π r_c) sits at ρ = r_c. For the Vatistas and Scully models r_c is the
+//! radius of peak tangential velocity; for Lamb–Oseen it is the Gaussian radius σ.
 
 /// Oseen's constant α = 1.25643: the root of e^α = 1 + 2α. A Lamb–Oseen vortex
 /// v(ρ) = Γ/(2πρ)·(1 − e^{−ρ²/r_c²}) peaks at ρ² = α r_c². It is also the constant of the viscous
@@ -37,6 +40,15 @@ pub enum CoreModel {
         /// Core radius r_c \[m\].
         radius: f64,
     },
+    /// Scully (Vatistas n = 1) factor ρ²/(ρ² + r_c²): on a segment
+    /// u = Γ/(4π) (r1×r2)/(|r1×r2|² + ℓ² r_c²) · r0·(r1/|r1| − r2/|r2|), PteraSoftware's
+    /// kernel (5.1.0, `_aerodynamics_functions._collapsed_velocities_from_line_vortices`:
+    /// c₂ = ℓ² r_c² added to |r1×r2|²). `radius` = r_c \[m\], the radius of peak velocity
+    /// Γ/(4π r_c) of a line vortex.
+    Scully {
+        /// Core radius r_c \[m\].
+        radius: f64,
+    },
 }
 
 impl Default for CoreModel {
@@ -51,9 +63,21 @@ impl CoreModel {
     pub fn radius(&self) -> Option<f64> {
         match *self {
             CoreModel::None => None,
-            CoreModel::LambOseen { radius } | CoreModel::Vatistas { radius } => {
+            CoreModel::LambOseen { radius }
+            | CoreModel::Vatistas { radius }
+            | CoreModel::Scully { radius } => {
                 (radius.is_finite() && radius > 0.0).then_some(radius)
             }
+        }
+    }
+
+    /// The same model with the core radius `radius` \[m\] ([`CoreModel::None`] stays None).
+    pub fn with_radius(self, radius: f64) -> CoreModel {
+        match self {
+            CoreModel::None => CoreModel::None,
+            CoreModel::LambOseen { .. } => CoreModel::LambOseen { radius },
+            CoreModel::Vatistas { .. } => CoreModel::Vatistas { radius },
+            CoreModel::Scully { .. } => CoreModel::Scully { radius },
         }
     }
 

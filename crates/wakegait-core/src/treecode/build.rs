@@ -39,6 +39,7 @@ pub(super) enum Reg {
     None,
     LambOseen(f64),
     Vatistas(f64),
+    Scully(f64),
 }
 
 impl Reg {
@@ -58,6 +59,12 @@ impl Reg {
                 let rho = rho_min.max(0.6 * rc);
                 let q = (rc / rho).powi(4);
                 rho * q / ((1.0 + q).sqrt() * ((1.0 + q).sqrt() + 1.0))
+            }
+            Reg::Scully(rc) => {
+                // ρ (1 − ρ²/(ρ² + rc²)) = ρ rc²/(ρ² + rc²) peaks (rc/2) at ρ = rc and falls
+                // like rc²/ρ beyond: the slowest tail of the models.
+                let rho = rho_min.max(rc);
+                rho * rc * rc / (rho * rho + rc * rc)
             }
         }
     }
@@ -241,6 +248,7 @@ impl Tree {
         let reg = match (core, core.radius()) {
             (CoreModel::LambOseen { .. }, Some(rc)) => Reg::LambOseen(segments.max_core_radius(rc)),
             (CoreModel::Vatistas { .. }, Some(rc)) => Reg::Vatistas(segments.max_core_radius(rc)),
+            (CoreModel::Scully { .. }, Some(rc)) => Reg::Scully(segments.max_core_radius(rc)),
             _ => Reg::None,
         };
         let prep = Prepared::from_order(segments, core, Some(&order), true);

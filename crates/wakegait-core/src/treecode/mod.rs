@@ -85,15 +85,16 @@
 //!    (every line passes through an end point within r_⊥ of the axis line and its direction t
 //!    has |t − a| ≤ 2 sin(β/2), so |(x − e) × t| ≥ |(x − e)_⊥| − |x − e| |t − a|); (b) is the
 //!    sharper one for nodes elongated along their lines (rows of spanwise or streamwise wake
-//!    edges). sup ρ(1 − g) is 0.43 r_c (Lamb–Oseen) or 0.40 r_c (Vatistas) when nothing is
-//!    known.
+//!    edges). sup ρ(1 − g) is 0.43 r_c (Lamb–Oseen), 0.40 r_c (Vatistas) or 0.5 r_c (Scully,
+//!    whose ρ(1 − g) = ρ r_c²/(ρ² + r_c²) falls only like r_c²/ρ, so its near field reaches
+//!    farther) when nothing is known.
 //!
 //! Otherwise the node is opened; the segments of opened leaves are summed directly with the
 //! regularized SIMD kernel of [`crate::biot_savart`].
 //!
 //! # Near field in f32
 //!
-//! For the regularized cores (Lamb–Oseen, Vatistas) at `tolerance` ≥ 1e-4 the near field uses
+//! For the regularized cores (Lamb–Oseen, Vatistas, Scully) at `tolerance` ≥ 1e-4 the near field uses
 //! the f32 kernel (`biot_savart::near_f32`: the 8 batch targets twice in the 16 f32 lanes, two
 //! consecutive segments per step), whose error, ≈ 1e-6 of max |u| (9e-7 on a random cloud
 //! against the f64 kernel, its unit test; `kernel_f32` for the precision model), is ≤ 1 % of

@@ -141,6 +141,7 @@ pub enum RawWakeMode {
 pub enum RawCoreModel {
     LambOseen,
     Vatistas,
+    Scully,
     None,
 }
 

@@ -33,6 +33,7 @@ pub(super) fn validate_wake(
     let core = match wk.core_model.unwrap_or(RawCoreModel::LambOseen) {
         RawCoreModel::LambOseen => CoreModel::LambOseen { radius },
         RawCoreModel::Vatistas => CoreModel::Vatistas { radius },
+        RawCoreModel::Scully => CoreModel::Scully { radius },
         RawCoreModel::None => CoreModel::None,
     };
     let age_limit = match (wk.max_age_cycles, wk.age_action) {
