@@ -12,7 +12,7 @@ pub use crate::rng::SplitMix64;
 use crate::simulation::{CaseParams, SolverParams};
 pub use crate::treecode::fixture::wake_sheet_case;
 use crate::uvlm::{BoundCore, MotionVelocity, TrailingLeg, UvlmParams, UvlmWakeStep};
-use crate::wake::{CoreGrowth, Symmetry, WakeMode, WakeParams};
+use crate::wake::{CoreGrowth, CoreGrowthLaw, Symmetry, WakeMode, WakeParams};
 
 /// Deterministic geometry for kernel throughput benchmarks (the CLI `wakegait bench` times
 /// it): `n_segments` segments with random midpoints in the unit cube [0, 1]³ m, random
@@ -93,11 +93,18 @@ pub fn target_stride() -> usize {
 /// terms, with PteraSoftware's method choices: rigid rectangular wing, span 0.34 m, chord
 /// 0.15 m, ±30° roll at 2 Hz, 1 m/s, 5° pitch, UVLM with `nc` chordwise and `ns` spanwise
 /// panels per semi-wing (uniform), `spc` steps per cycle, 3 cycles, free wake by forward
-/// Euler, Vatistas cores of 0.03 c, direct f64 sums. Shared by
+/// Euler, direct f64 sums, and PteraSoftware's vortex cores: Scully's ρ²/(ρ² + r_c²) on the
+/// bound and wake rings with r_c0 = 0.03 c̄ and, on the wake, r_c² = r_c0² + 4λ(ν + a₁|Γ|)τ,
+/// λ = 1.25643, a₁ = 10⁻⁴, ν = 15.06·10⁻⁶ m²/s (PteraSoftware 5.1.0,
+/// `_aerodynamics_functions._collapsed_velocities_from_line_vortices` and
+/// `unsteady_ring_vortex_lattice_method`'s `wing_r_c0 = 0.03 * standard_mean_chord`; ν from
+/// `flap_case.py`), written as the Bhagwat–Leishman law with ν' = λν and a₁' = λa₁
+/// (δν' = λ(ν + a₁|Γ|)). Shared by
 /// `tests/validation_uvlm_ptera.rs` and the CLI's `uvlm_bench` example.
 pub fn ptera_flap_case(nc: usize, ns: usize, spc: usize) -> CaseParams {
     let f = 2.0;
     let rc0 = 0.03 * 0.15;
+    let (lamb, squire, nu) = (1.25643, 1e-4, 15.06e-6);
     CaseParams {
         wing: WingParams {
             span: 0.34,
@@ -123,7 +130,7 @@ pub fn ptera_flap_case(nc: usize, ns: usize, spc: usize) -> CaseParams {
         aero: AeroParams {
             model: AeroModel::Uvlm(UvlmParams {
                 chordwise_panels: nc,
-                bound_core: BoundCore::Model(CoreModel::Vatistas { radius: rc0 }),
+                bound_core: BoundCore::Model(CoreModel::Scully { radius: rc0 }),
                 wake_step: UvlmWakeStep::Euler,
                 motion_velocity: MotionVelocity::BackwardDifference,
                 trailing_leg: TrailingLeg::QUARTER_STEP,
@@ -139,10 +146,11 @@ pub fn ptera_flap_case(nc: usize, ns: usize, spc: usize) -> CaseParams {
         },
         wake: WakeParams {
             mode: WakeMode::Free,
-            core: CoreModel::Vatistas { radius: rc0 },
+            core: CoreModel::Scully { radius: rc0 },
             core_growth: Some(CoreGrowth {
-                kinematic_viscosity: 15.06e-6,
-                ..CoreGrowth::constant(1.25643)
+                law: CoreGrowthLaw::BhagwatLeishman { a1: lamb * squire },
+                kinematic_viscosity: lamb * nu,
+                strain_correction: false,
             }),
             symmetry: Symmetry::Auto,
             precision: crate::wake::Precision::F64,

@@ -8,16 +8,20 @@
 //! q = ½ρU². PteraSoftware's method, reproduced here: rings at the quarter-panel points,
 //! collocation at ¾ panel, every step the trailing ring's circulation shed and the wake
 //! moved by forward Euler with the velocity of every vortex, loads Σ ρ Γ_e (V_e × l_e) +
-//! ρ ∂G/∂t A n; its vortex cores are r_c0 = 0.03 c̄ on the bound and wake rings with
-//! r_c² = r_c0² + 4·1.25643 (ν + 10⁻⁴|Γ|) age on the wake. Its core function is
-//! ρ²/(ρ² + r_c²) (Scully); wakegait has Lamb–Oseen and Vatistas n = 2 only, so this test uses
-//! Vatistas n = 2 at the same r_c0 and the laminar part of the growth (δ = 1.25643 with
-//! ν = 15.06e-6; the 10⁻⁴|Γ| term is not modelled) — the remaining differences of method.
+//! ρ ∂G/∂t A n; its vortex cores: Scully's ρ²/(ρ² + r_c²) (Scully 1975; Vatistas, Kozel &
+//! Mih 1991, n = 1), here [`CoreModel::Scully`](wakegait_core::biot_savart::CoreModel), with
+//! r_c0 = 0.03 c̄ on the bound and wake rings and r_c² = r_c0² + 4·1.25643 (ν + 10⁻⁴|Γ|) age
+//! on the wake, ν = 15.06e-6 m²/s (PteraSoftware 5.1.0: `_aerodynamics_functions.py`,
+//! `_collapsed_velocities_from_line_vortices`, and `unsteady_ring_vortex_lattice_method.py`,
+//! `wing_r_c0 = 0.03 * standard_mean_chord`; the older GitHub sources, v3.x, have no r_c0: a
+//! singular bound kernel and r_c² = 4·1.25643 (ν + 10⁻⁴|Γ|) age). Measured: every mean and
+//! RMS within 3 %, correlations ≥ 0.9999 (`uvlm_matches_pterasoftware_on_its_flapping_case`).
 //!
 //! Also PteraSoftware's convergence idea (last-cycle means under refinement of panels and
 //! time step; `last_cycle_means_converge_under_refinement`, the ignored
-//! `ptera_convergence_table`) and two of the differences of method as experiments (the ignored
-//! `differences_of_method`); README "Closed forms" has the tables.
+//! `ptera_convergence_table`) and the differences of method as experiments (the ignored
+//! `differences_of_method`: the Vatistas n = 2 core instead of Scully's, the singular bound
+//! kernel, the growth without its Γ term); README "UVLM" has the tables.
 
 use std::path::PathBuf;
 
@@ -101,19 +105,17 @@ fn uvlm_matches_pterasoftware_on_its_flapping_case() {
     for (s, (a, b)) in reference.iter().zip(cl.iter().zip(&ct)) {
         println!("{:3} {:9.5} {:9.5} | {:9.5} {:9.5}", s.0, a, s.1, b, s.2);
     }
-    // Measured (4×10, Δt = T/30): mean C_L 0.2473 vs 0.2545 (−2.8 %), mean C_T 0.1698 vs
-    // 0.1846 (−8.0 %), RMS C_L −4.6 %, RMS C_T −6.1 %, correlations 0.99993 (C_L) and
-    // 0.99988 (C_T). The 3 % holds for the mean lift and its 0.995 for both
-    // correlations; the amplitudes (and with them the mean thrust) come out 5–8 % low. Known
-    // remaining differences of method: the core function (Scully ρ²/(ρ²+r_c²) in
-    // PteraSoftware, Vatistas n = 2 here, on the bound rings as well: at the side legs of a
-    // 17 mm panel the Scully factor is 0.78, Vatistas' 0.96), the Γ-dependent core growth,
-    // and the first step (PteraSoftware's first wake ring starts at t_1). With the trailing
-    // leg a quarter panel behind the trailing edge instead of PteraSoftware's quarter step
-    // the amplitudes agree (RMS C_L +0.1 %) but mean C_L is −3.8 %: the amplitude is
-    // sensitive to where the newest wake row sits. Tolerances: the where met, else
-    // the measured difference rounded up (10 %), so a regression shows.
-    let tolerance = [0.03, 0.10, 0.10, 0.10];
+    // Measured (4×10, Δt = T/30, PteraSoftware's Scully cores and growth): mean C_L 0.2577 vs
+    // 0.2545 (+1.3 %), mean C_T 0.1806 vs 0.1846 (−2.1 %), RMS C_L 1.3720 vs 1.3681
+    // (+0.3 %), RMS C_T 0.2483 vs 0.2497 (−0.6 %), correlations 0.99998 (C_L) and 0.99993
+    // (C_T). (With the Vatistas n = 2 stand-in of the same r_c0 the means were −2.8 % and
+    // −8.0 %, the amplitudes −4.6 % and −6.1 %: `differences_of_method`.) Remaining
+    // differences of method: PteraSoftware grows each ring's four legs with the ring's |Γ|
+    // and age (c + 1)Δt, wakegait merges shared legs into one filament with the difference
+    // of the two rings' Γ and the age of its rows (spanwise edge: its row, kΔt; streamwise:
+    // the mean of its two rows), i.e. cores up to one step younger in the near wake; and the
+    // first step. Tolerances: the 3 % for each and its 0.995 for the correlations.
+    let tolerance = [0.03, 0.03, 0.03, 0.03];
     for ((name, a, b), tol) in rows.into_iter().zip(tolerance) {
         assert!(
             ((a - b) / b).abs() <= tol,
@@ -143,10 +145,14 @@ fn change(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 
 /// PteraSoftware's convergence idea (its `convergence` module): the last cycle's mean loads
 /// change ≤ 1 % under refinement of the panels and of the time step. Light version: Δt
-/// T/30 → T/60 at 4 × 10 and chordwise 4 → 8 at T/60 (≈ 15 s). Measured: C_L −0.06 % and
-/// +0.42 % (met); C_T +8.8 % and −2.6 % (not met: mean thrust converges with the time step at
-/// about third order, 8.8 % → 1.2 % at T/120, see `ptera_convergence_table`). Tolerances: the
-/// criterion where met, else the measured change rounded up, so a regression shows.
+/// T/30 → T/60 at 4 × 10 and chordwise 4 → 8 at T/60 (≈ 15 s). Measured with PteraSoftware's
+/// Scully cores: C_L −0.10 % (met) and +1.21 % (not met: the fixed 4.5 mm core is a quarter
+/// of the 18.75 mm panel chord at 8 chordwise panels, and Scully's wide core, factor 0.5 at
+/// ρ = r_c, does not approach the singular limit under refinement at fixed core; with the
+/// Vatistas stand-in it was +0.42 %); C_T +8.1 % and −1.4 % (not met in Δt: mean thrust
+/// converges with the time step at about third order, see `ptera_convergence_table`).
+/// Tolerances: the criterion where met, else the measured change rounded up, so a regression
+/// shows.
 #[test]
 fn last_cycle_means_converge_under_refinement() {
     let base = last_cycle_means(4, 10, 30);
@@ -165,11 +171,11 @@ fn last_cycle_means_converge_under_refinement() {
         100.0 * dc_t
     );
     assert!(
-        dt_l.abs() <= 0.01 && dc_l.abs() <= 0.01,
+        dt_l.abs() <= 0.01 && dc_l.abs() <= 0.015,
         "C_L {dt_l}, {dc_l}"
     );
     assert!(
-        dt_t.abs() <= 0.10 && dc_t.abs() <= 0.03,
+        dt_t.abs() <= 0.09 && dc_t.abs() <= 0.02,
         "C_T {dt_t}, {dc_t}"
     );
     // At PteraSoftware's resolution the time step, not the panels, limits the mean thrust.
@@ -178,7 +184,7 @@ fn last_cycle_means_converge_under_refinement() {
 
 /// The refinement table of README ("Closed forms"): panels and time step.
 #[test]
-#[ignore = "≈ 8 min in release: cargo test --release -p wakegait-core --test validation_uvlm_ptera -- --ignored --nocapture ptera_convergence_table"]
+#[ignore = "≈ 3 min in release: cargo test --release -p wakegait-core --test validation_uvlm_ptera -- --ignored --nocapture ptera_convergence_table"]
 fn ptera_convergence_table() {
     let grid = [
         (4, 10, 30),
@@ -205,15 +211,16 @@ fn ptera_convergence_table() {
             m
         })
         .collect();
-    // Time step at 4 × 10: C_T's change shrinks 8.8 % → 1.2 % (order ≈ 2.9); C_L ≤ 0.2 %.
+    // Time step at 4 × 10: C_T's change shrinks 8.1 % → 1.1 % (order ≈ 2.8); C_L ≤ 0.1 %.
     let (a, b) = (change(r[0], r[1]), change(r[1], r[2]));
     assert!(
         b.1.abs() < 0.25 * a.1.abs() && b.1.abs() < 0.015,
         "{a:?} {b:?}"
     );
     assert!(a.0.abs() < 0.01 && b.0.abs() < 0.01);
-    // C_L meets the 1 % criterion under every refinement from T/60 on.
-    for (i, j) in [(1, 4), (4, 6), (1, 8), (4, 9), (8, 9), (9, 10)] {
+    // C_L meets the 1 % criterion under refinement of the time step and of the span from
+    // T/60 on (measured −0.18 %, +0.59 %, +0.66 %) ...
+    for (i, j) in [(9, 10), (1, 8), (4, 9)] {
         let d = change(r[i], r[j]);
         assert!(
             d.0.abs() <= 0.01,
@@ -223,18 +230,28 @@ fn ptera_convergence_table() {
             d.0
         );
     }
+    // ... but not chordwise: +1.21 %, +1.29 %, +1.27 %, +1.18 %, +1.40 % (4 → 8 and 8 → 16 at
+    // T/60 and T/120, 4 → 8 at 20 spanwise), not shrinking, because PteraSoftware's core is a
+    // fixed 0.03 c̄ = 4.5 mm whatever the panel (half a panel chord at 16) and Scully's
+    // 1 − g = r_c²/(ρ² + r_c²) reaches the neighbouring panels. Bound: measured rounded up.
+    for (i, j) in [(1, 4), (4, 6), (8, 9), (2, 5), (5, 11)] {
+        let d = change(r[i], r[j]);
+        assert!(
+            d.0 > 0.0 && d.0 <= 0.015,
+            "{:?} → {:?}: C_L {}",
+            grid[i],
+            grid[j],
+            d.0
+        );
+    }
 }
 
-/// Two of the differences of method from PteraSoftware (module docs), as experiments on the
-/// 4 × 10, T/30 case, not a tuning. (1) PteraSoftware's Γ-dependent core growth
-/// r_c² = r_c0² + 4·1.25643 (ν + 10⁻⁴|Γ|) τ, written exactly as the Bhagwat–Leishman law with
-/// ν' = 1.25643 ν and a₁ = 1.25643·10⁻⁴ (δν' = 1.25643 (ν + 10⁻⁴|Γ|); wakegait takes |Γ| per
-/// filament, PteraSoftware per ring): measured mean C_L −0.03 %, C_T −0.00 %. (2) The core
-/// form: wakegait has no Scully kernel, so the experiment is a Vatistas bound core of
-/// 1.69 r_c0, which has Scully's factor 0.78 where Scully's r_c0 core has it (ρ = 1.88 r_c0):
-/// mean C_L +3.1 % (to +0.2 % of PteraSoftware's), C_T +5.2 % (to −3.3 %); the singular bound
-/// kernel: C_L −0.23 %, C_T −0.84 %. So the core form accounts for the mean-lift gap and for
-/// about 60 % of the thrust gap; a Scully kernel would settle it.
+/// The differences of method from PteraSoftware (module docs), as experiments on the 4 × 10,
+/// T/30 case, not a tuning: each replaces one of PteraSoftware's choices in the fixture by
+/// another and measures how far the last-cycle means move. (1) The core form: Vatistas n = 2
+/// instead of Scully at the same r_c0 and growth, on the bound and wake rings (the earlier
+/// fixture), and on the bound rings only. (2) The singular bound kernel (Scully wake kept).
+/// (3) The Γ-independent growth δν' = λν (a₁ = 0). Measured values: README "UVLM".
 #[test]
 #[ignore = "experiment (≈ 5 s in release): cargo test --release -p wakegait-core --test validation_uvlm_ptera -- --ignored --nocapture differences_of_method"]
 fn differences_of_method() {
@@ -242,32 +259,31 @@ fn differences_of_method() {
     use wakegait_core::biot_savart::CoreModel;
     use wakegait_core::uvlm::BoundCore;
     use wakegait_core::wake::{CoreGrowth, CoreGrowthLaw};
+    let rc0 = 0.03 * 0.15;
     let base = last_cycle_means(4, 10, 30);
-    let mut growth = ptera_flap_case(4, 10, 30);
-    growth.wake.core_growth = Some(CoreGrowth {
-        law: CoreGrowthLaw::BhagwatLeishman { a1: 1.25643e-4 },
-        kinematic_viscosity: 1.25643 * 15.06e-6,
-        strain_correction: false,
-    });
-    let with_bound = |core: CoreModel| {
+    let with = |bound: Option<CoreModel>, wake: Option<CoreModel>, a1: Option<f64>| {
         let mut case = ptera_flap_case(4, 10, 30);
-        if let AeroModel::Uvlm(p) = &mut case.aero.model {
+        if let (AeroModel::Uvlm(p), Some(core)) = (&mut case.aero.model, bound) {
             p.bound_core = BoundCore::Model(core);
+        }
+        if let Some(core) = wake {
+            case.wake.core = core;
+        }
+        if let (Some(g), Some(a1)) = (case.wake.core_growth.as_mut(), a1) {
+            g.law = CoreGrowthLaw::BhagwatLeishman { a1 };
         }
         last_cycle_means_of(&case, 30)
     };
-    let g = change(base, last_cycle_means_of(&growth, 30));
-    let wide = change(
-        base,
-        with_bound(CoreModel::Vatistas {
-            radius: 1.69 * 0.03 * 0.15,
-        }),
-    );
-    let singular = change(base, with_bound(CoreModel::None));
+    let vatistas = CoreModel::Vatistas { radius: rc0 };
+    let both = change(base, with(Some(vatistas), Some(vatistas), None));
+    let bound_only = change(base, with(Some(vatistas), None, None));
+    let singular = change(base, with(Some(CoreModel::None), None, None));
+    let laminar = change(base, with(None, None, Some(0.0)));
     for (name, d) in [
-        ("Γ growth", g),
-        ("bound core 1.69 r_c0", wide),
+        ("Vatistas n = 2 bound and wake", both),
+        ("Vatistas n = 2 bound only", bound_only),
         ("singular bound", singular),
+        ("growth without the 1e-4 |Γ| term", laminar),
     ] {
         println!(
             "{name}: mean C_L {:+.2} %, C_T {:+.2} %",
@@ -275,6 +291,20 @@ fn differences_of_method() {
             100.0 * d.1
         );
     }
-    assert!(g.0.abs() < 1e-3 && g.1.abs() < 1e-3, "{g:?}");
-    assert!(wide.0 > 0.02 && wide.1 > 0.03, "{wide:?}");
+    // The fixture's growth law is PteraSoftware's (Bhagwat–Leishman form of it).
+    let g = ptera_flap_case(4, 10, 30).wake.core_growth.expect("growth");
+    let expect = CoreGrowth {
+        law: CoreGrowthLaw::BhagwatLeishman { a1: 1.25643e-4 },
+        kinematic_viscosity: 1.25643 * 15.06e-6,
+        strain_correction: false,
+    };
+    assert_eq!(g, expect);
+    // The core form moves the means: Scully's wider core (factor 0.5 at ρ = r_c against
+    // Vatistas' 0.71) raises lift and thrust.
+    assert!(both.0 < -0.01 && both.1 < -0.02, "{both:?}");
+    // The Γ term of the growth is a small effect here.
+    assert!(
+        laminar.0.abs() < 0.01 && laminar.1.abs() < 0.01,
+        "{laminar:?}"
+    );
 }

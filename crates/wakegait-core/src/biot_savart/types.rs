@@ -41,10 +41,19 @@ pub enum CoreModel {
         radius: f64,
     },
     /// Scully (Vatistas n = 1) factor ρ²/(ρ² + r_c²): on a segment
-    /// u = Γ/(4π) (r1×r2)/(|r1×r2|² + ℓ² r_c²) · r0·(r1/|r1| − r2/|r2|), PteraSoftware's
-    /// kernel (5.1.0, `_aerodynamics_functions._collapsed_velocities_from_line_vortices`:
-    /// c₂ = ℓ² r_c² added to |r1×r2|²). `radius` = r_c \[m\], the radius of peak velocity
-    /// Γ/(4π r_c) of a line vortex.
+    /// u = Γ/(4π) (r1×r2)/(|r1×r2|² + ℓ² r_c²) · r0·(r1/|r1| − r2/|r2|). `radius` = r_c \[m\],
+    /// the radius of peak velocity Γ/(4π r_c) of a line vortex.
+    ///
+    /// This is PteraSoftware's kernel: 5.1.0's `_aerodynamics_functions.py`,
+    /// `_collapsed_velocities_from_line_vortices` (and its `_expanded_` twin), adds
+    /// c₂ = ℓ² r_c² to |r1×r2|² in the Biot–Savart law of Nguyen et al. (2016), with
+    /// r_c² = r_c0² + 4λ(ν + a₁|Γ|)·age, λ = 1.25643 ("Lamb's constant"), a₁ = 10⁻⁴
+    /// ("Squire's parameter", Ananthan & Leishman 2004), age 0 on the bound rings, (c + 1)Δt on
+    /// the wake ring c rows behind the trailing edge, and r_c0 = 0.03 × the wing's standard
+    /// mean chord (`unsteady_ring_vortex_lattice_method.py`). Its r_c is this radius; its
+    /// growth is [`crate::wake::CoreGrowth`]'s Bhagwat–Leishman law with ν' = λν and a₁' = λa₁
+    /// (see [`crate::fixtures::ptera_flap_case`]). (The GitHub sources of 2025-08, v3.x,
+    /// `aerodynamics.py`, have the same kernel without r_c0: singular bound rings.)
     Scully {
         /// Core radius r_c \[m\].
         radius: f64,
