@@ -18,7 +18,7 @@
 //!
 //! **Models without an AVX-512 body.** The Scully core ([`crate::biot_savart::CoreModel::Scully`])
 //! has no AVX-512 kernel (nobody could run one where it was written): on the AVX-512 path its
-//! sums run the AVX2 + FMA instantiation ([`kernel_path`]), which every AVX-512F CPU supports
+//! sums run the AVX2 + FMA instantiation ([`without_avx512`]), which every AVX-512F CPU supports
 //! (pulp's `V4` implies `V3`); a CPU with AVX-512F but without AVX2 + FMA, if one existed, would
 //! get the scalar code. Results of the Scully model on an AVX-512 host are therefore those of
 //! the AVX2 path, bitwise.
@@ -166,21 +166,11 @@ pub fn simd_path() -> SimdPath {
 /// The path a kernel without an AVX-512 body runs when the process's path is `path`: AVX2
 /// (if the CPU has it, else scalar) in place of AVX-512, `path` otherwise (module docs,
 /// "Models without an AVX-512 body").
-pub(crate) fn without_avx512(path: SimdPath) -> SimdPath {
+pub fn without_avx512(path: SimdPath) -> SimdPath {
     match path {
         SimdPath::Avx512 if SimdPath::Avx2.is_supported() => SimdPath::Avx2,
         SimdPath::Avx512 => SimdPath::Scalar,
         p => p,
-    }
-}
-
-/// The path the Biot–Savart kernels of a core model with (`has_avx512_body`) or without an
-/// AVX-512 body run on this process: [`simd_path`], or [`without_avx512`] of it.
-pub fn kernel_path(has_avx512_body: bool) -> SimdPath {
-    if has_avx512_body {
-        simd_path()
-    } else {
-        without_avx512(simd_path())
     }
 }
 
