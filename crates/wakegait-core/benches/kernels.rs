@@ -134,6 +134,10 @@ fn main() {
             "Vatistas r_c = 0.01 m",
             CoreModel::Vatistas { radius: 0.01 },
         ),
+        (
+            "Scully r_c = 0.01 m (AVX2 body on AVX-512)",
+            CoreModel::Scully { radius: 0.01 },
+        ),
         ("none (singular)", CoreModel::None),
     ];
     for (name, core) in models {

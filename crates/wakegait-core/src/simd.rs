@@ -200,6 +200,24 @@ mod tests {
     use super::*;
 
     #[test]
+    fn kernels_without_an_avx512_body_run_avx2_in_its_place() {
+        // Every AVX-512F CPU has AVX2 + FMA, so on a real AVX-512 host this is AVX2; the
+        // scalar fallback only for a CPU that lacks them (the mapping is pure: it runs here).
+        let want = if SimdPath::Avx2.is_supported() {
+            SimdPath::Avx2
+        } else {
+            SimdPath::Scalar
+        };
+        assert_eq!(without_avx512(SimdPath::Avx512), want);
+        for p in [SimdPath::Avx2, SimdPath::Neon, SimdPath::Scalar] {
+            assert_eq!(without_avx512(p), p);
+        }
+        if SimdPath::Avx512.is_supported() {
+            assert_eq!(without_avx512(SimdPath::Avx512), SimdPath::Avx2);
+        }
+    }
+
+    #[test]
     fn parse_accepts_auto_and_supported_paths_and_names_the_supported_ones_otherwise() {
         assert_eq!(parse_simd(None), Ok(best_path()));
         assert_eq!(parse_simd(Some("auto")), Ok(best_path()));

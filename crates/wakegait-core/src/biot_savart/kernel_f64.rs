@@ -437,6 +437,34 @@ mod tests {
     use crate::fixtures::kernel_throughput_case;
 
     #[test]
+    fn only_the_scully_model_leaves_the_avx512_path() {
+        // The dispatch of every kernel (f64, f32, the f32 near field) goes through
+        // `Isa::path_for`: Scully has no AVX-512 body and takes AVX2 in its place; the other
+        // models keep the requested path.
+        let avx512 = Isa::Path(SimdPath::Avx512);
+        for m in [Model::None, Model::LambOseen, Model::Vatistas] {
+            assert_eq!(avx512.path_for(m), SimdPath::Avx512, "{m:?}");
+        }
+        assert_eq!(
+            avx512.path_for(Model::Scully),
+            crate::simd::without_avx512(SimdPath::Avx512)
+        );
+        assert_ne!(avx512.path_for(Model::Scully), SimdPath::Avx512);
+        for p in [SimdPath::Avx2, SimdPath::Scalar] {
+            assert_eq!(Isa::Path(p).path_for(Model::Scully), p);
+        }
+        assert_eq!(
+            Prepared::new(
+                &Segments::default(),
+                CoreModel::Scully { radius: 0.01 },
+                false
+            )
+            .model,
+            Model::Scully
+        );
+    }
+
+    #[test]
     fn scalar_fallback_matches_vector_path() {
         let (segs, pts) = kernel_throughput_case(64, 500, 3);
         for core in [
