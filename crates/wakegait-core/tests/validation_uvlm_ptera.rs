@@ -112,9 +112,8 @@ fn uvlm_matches_pterasoftware_on_its_flapping_case() {
     // −8.0 %, the amplitudes −4.6 % and −6.1 %: `differences_of_method`.) Remaining
     // differences of method: PteraSoftware grows each ring's four legs with the ring's |Γ|
     // and age (c + 1)Δt, wakegait merges shared legs into one filament with the difference
-    // of the two rings' Γ and the age of its rows (spanwise edge: its row, kΔt; streamwise:
-    // the mean of its two rows), i.e. cores up to one step younger in the near wake; and the
-    // first step. Tolerances: the 3 % for each and its 0.995 for the correlations.
+    // of the two rings' Γ and the age of its rows (spanwise edge: its row's; streamwise: the
+    // mean of its two rows'; the offset was not measured); and the first step. Tolerances: the 3 % for each and its 0.995 for the correlations.
     let tolerance = [0.03, 0.03, 0.03, 0.03];
     for ((name, a, b), tol) in rows.into_iter().zip(tolerance) {
         assert!(
