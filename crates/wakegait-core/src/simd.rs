@@ -18,6 +18,13 @@
 //! Front ends call [`check_simd_env`] before any work and report it as invalid input; the core
 //! itself then uses [`simd_path`], which never fails.
 //!
+//! **Models without an AVX-512 body.** The Scully core ([`crate::biot_savart::CoreModel::Scully`])
+//! has no AVX-512 kernel (nobody could run one where it was written): on the AVX-512 path its
+//! sums run the AVX2 + FMA instantiation ([`without_avx512`]), which every AVX-512F CPU supports
+//! (pulp's `V4` implies `V3`); a CPU with AVX-512F but without AVX2 + FMA, if one existed, would
+//! get the scalar code. Results of the Scully model on an AVX-512 host are therefore those of
+//! the AVX2 path, bitwise.
+//!
 //! Reproducibility: for one path, results are bitwise the same for any thread count. Between
 //! paths the arithmetic differs (fused or not, refined estimates or exact square roots, lane
 //! count), so results agree per interaction to ~1e-12 relative in f64 and ~1e-6 in f32.
@@ -158,6 +165,17 @@ pub fn simd_path() -> SimdPath {
     }
 }
 
+/// The path a kernel without an AVX-512 body runs when the process's path is `path`: AVX2
+/// (if the CPU has it, else scalar) in place of AVX-512, `path` otherwise (module docs,
+/// "Models without an AVX-512 body").
+pub fn without_avx512(path: SimdPath) -> SimdPath {
+    match path {
+        SimdPath::Avx512 if SimdPath::Avx2.is_supported() => SimdPath::Avx2,
+        SimdPath::Avx512 => SimdPath::Scalar,
+        p => p,
+    }
+}
+
 /// The CPU's model name (`/proc/cpuinfo` on Linux), its vendor/family/model numbers when
 /// known, for benchmark reports; "unknown CPU" elsewhere.
 pub fn cpu_name() -> String {
@@ -182,6 +200,24 @@ pub fn cpu_name() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn kernels_without_an_avx512_body_run_avx2_in_its_place() {
+        // Every AVX-512F CPU has AVX2 + FMA, so on a real AVX-512 host this is AVX2; the
+        // scalar fallback only for a CPU that lacks them (the mapping is pure: it runs here).
+        let want = if SimdPath::Avx2.is_supported() {
+            SimdPath::Avx2
+        } else {
+            SimdPath::Scalar
+        };
+        assert_eq!(without_avx512(SimdPath::Avx512), want);
+        for p in [SimdPath::Avx2, SimdPath::Neon, SimdPath::Scalar] {
+            assert_eq!(without_avx512(p), p);
+        }
+        if SimdPath::Avx512.is_supported() {
+            assert_eq!(without_avx512(SimdPath::Avx512), SimdPath::Avx2);
+        }
+    }
 
     #[test]
     fn parse_accepts_auto_and_supported_paths_and_names_the_supported_ones_otherwise() {
