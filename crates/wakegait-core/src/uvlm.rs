@@ -101,6 +101,15 @@
 //! LU-factorized (nalgebra) once per step, or once per run when the lattice is the same
 //! relative to the body at every step (a rigid wing moving rigidly).
 //!
+//! **Symmetric cases.** When the case is mirror-symmetric about y = 0
+//! ([`crate::simulation::CaseParams::uses_mirror_symmetry`], the condition under which the
+//! wake's sums are mirrored too) the lattice, the wake and so the right-hand side are
+//! symmetric, and so is the solution: ring (p, np − 1 − i) carries ring (p, i)'s G. The solve
+//! then keeps the left half's rings: rows at their collocation points, and each column the sum
+//! of a ring's and its mirror ring's influence, Σ_(k ∈ half) (a_{c,k} + a_{c,k'}) G_k = b_c, half
+//! the influence matrix's targets and an eighth of its LU (the same solution to round-off,
+//! `tests/validation_uvlm.rs`).
+//!
 //! **Kutta condition and wake.** Every step the trailing-edge ring's circulation is shed:
 //! after the solve at t_s the wake points move (free wake) and a new row is shed at the
 //! trailing ring's rear vertices at t_{s+1}, so the newest wake ring (between that row and the
@@ -423,28 +432,37 @@ impl Lattice {
     /// Influence matrix a_{c,k} (row c = collocation, column k = ring), with the edges'
     /// bound cores.
     fn influence(&self) -> DMatrix<f64> {
+        let all: Vec<usize> = (0..self.m * self.n).collect();
+        self.influence_rows(&all)
+    }
+
+    /// The rows `rows` (collocation indices) of [`Lattice::influence`], in that order: row r
+    /// of the result is collocation point `rows[r]`, column k ring k.
+    fn influence_rows(&self, rows: &[usize]) -> DMatrix<f64> {
         let (m, n) = (self.m, self.n);
-        let nc = m * n;
-        // Normal velocity at every collocation point of every unit edge (module docs).
+        let nr = rows.len();
+        // Normal velocity at the collocation points of every unit edge (module docs).
         let ne = self.edges.len();
-        let mut w = vec![0.0; ne * nc];
-        let targets = to_points(&self.colloc);
-        w.par_chunks_mut(nc)
+        let mut w = vec![0.0; ne * nr];
+        let colloc: Vec<V3> = rows.iter().map(|&c| self.colloc[c]).collect();
+        let normals: Vec<V3> = rows.iter().map(|&c| self.normal[c]).collect();
+        let targets = to_points(&colloc);
+        w.par_chunks_mut(nr.max(1))
             .zip(self.edges.par_iter().zip(self.cores.par_iter()))
             .for_each_init(
-                || (Segments::default(), vec![[0.0; 3]; nc]),
+                || (Segments::default(), vec![[0.0; 3]; nr]),
                 |(seg, u), (row, (&(a, b), &core))| {
                     let (pa, pb) = (self.vertex[a], self.vertex[b]);
                     seg.clear();
                     seg.push([pa.x, pa.y, pa.z], [pb.x, pb.y, pb.z], 1.0);
                     u.fill([0.0; 3]);
                     induced_velocity_serial(seg, &targets, core, u);
-                    for ((r, v), nrm) in row.iter_mut().zip(u.iter()).zip(&self.normal) {
+                    for ((r, v), nrm) in row.iter_mut().zip(u.iter()).zip(&normals) {
                         *r = V3::new(v[0], v[1], v[2]).dot(nrm);
                     }
                 },
             );
-        let mut a = DMatrix::zeros(nc, nc);
+        let mut a = DMatrix::zeros(nr, m * n);
         for p in 0..m {
             for i in 0..n {
                 let k = p * n + i;
@@ -456,12 +474,12 @@ impl Lattice {
                     (self.streamwise(p, i), -1.0),
                     (self.streamwise(p, i + 1), 1.0),
                 ];
-                for c in 0..nc {
+                for r in 0..nr {
                     let mut s = 0.0;
                     for &(e, sign) in &terms {
-                        s += sign * w[e * nc + c];
+                        s += sign * w[e * nr + r];
                     }
-                    a[(c, k)] = s;
+                    a[(r, k)] = s;
                 }
             }
         }
@@ -983,13 +1001,21 @@ pub fn simulate(
     let np = cols.gap.len();
     // The active rings (not in a gap column), p-major like the lattice.
     let active: Vec<usize> = (0..m * np).filter(|&k| !cols.gap[k % np]).collect();
-    let all_active = active.len() == m * np;
     let dt = case.solver.time_step;
     let h = 1e-4 * dt;
     let steps = case.solver.steps;
     let rho = case.aero.density;
     let mirror = case.uses_mirror_symmetry();
     let chords = elements.chords();
+    // The rings solved for: every active one, or on a mirror-symmetric case those of the left
+    // half, each one's mirror ring (p, np − 1 − i) taking its circulation (module docs,
+    // "Symmetric cases").
+    let ring_partner = |k: usize| (k / np) * np + (np - 1 - k % np);
+    let solved: Vec<usize> = active
+        .iter()
+        .copied()
+        .filter(|&k| !mirror || ring_partner(k) >= k)
+        .collect();
 
     let mut wake = Wake::new(np + 1);
     wake.ring_circulation = RingCirculation::AtShedding;
@@ -1042,12 +1068,16 @@ pub fn simulate(
                 .zip(&rel_prev)
                 .all(|(a, b)| (a - b).amax() <= 1e-12 * case.wing.span);
         if !same || lu.is_none() {
-            let a = lat.influence();
-            lu = Some(if all_active {
-                a.lu()
-            } else {
-                a.select_rows(&active).select_columns(&active).lu()
+            let rows = lat.influence_rows(&solved);
+            let a = DMatrix::from_fn(solved.len(), solved.len(), |r, j| {
+                let (k, q) = (solved[j], ring_partner(solved[j]));
+                if mirror && q != k {
+                    rows[(r, k)] + rows[(r, q)]
+                } else {
+                    rows[(r, k)]
+                }
             });
+            lu = Some(a.lu());
         }
         rel_prev = rel;
 
@@ -1081,8 +1111,8 @@ pub fn simulate(
         let (u_wake_c, u_wake_mid) = u_wake.split_at(m * np);
 
         let rhs = DVector::from_iterator(
-            active.len(),
-            active
+            solved.len(),
+            solved
                 .iter()
                 .map(|&c| -(lat.colloc_vrel[c] + u_wake_c[c]).dot(&lat.normal[c])),
         );
@@ -1096,8 +1126,11 @@ pub fn simulate(
                 element: 0,
             })?;
         let mut g = vec![0.0; m * np];
-        for (&k, &v) in active.iter().zip(g_vec.iter()) {
+        for (&k, &v) in solved.iter().zip(g_vec.iter()) {
             g[k] = v;
+            if mirror {
+                g[ring_partner(k)] = v;
+            }
         }
         if let Some(bad) = g.iter().position(|v| !v.is_finite()) {
             return Err(NumericalError::NonFinite {

@@ -202,3 +202,54 @@ fn free_wake_converges_with_the_wake_step() {
     assert!(d2 > 0.0 && d4 >= 2.0 * d2, "d2 {d2:e} d4 {d4:e}");
     assert!(d2 < 0.03 * f1.norm(), "d2 {d2:e} of {:e}", f1.norm());
 }
+
+/// The half-lattice solve of a mirror-symmetric case (uvlm.rs "Symmetric cases") against the
+/// full lattice (`wake.symmetry = Off`, every wake point and every ring), on a flapping,
+/// feathering wing (rigid, 25° flap, 4° pitch, 12 cosine elements × 3 panels, 40 steps, 2 Hz)
+/// with a prescribed wake and with the free wake (20 steps, before the free wake amplifies
+/// round-off), f64 direct sums. Bound: 1e-12 of the peak force and of the largest Γ (round-off
+/// of the folded columns and the smaller LU; measured 2.3e-15 and 1.3e-15 prescribed,
+/// 1.9e-15 and 1.3e-15 free).
+#[test]
+fn symmetric_half_solve_is_the_full_lattice() {
+    let mut base = steady_case(0.34, 3, 12);
+    // f64 direct sums: the f32 sums' round-off (1e-7) would hide the solve's.
+    base.wake.precision = wakegait_core::wake::Precision::F64;
+    base.wake.summation = wakegait_core::treecode::Summation::Direct;
+    base.solver.steps = 40;
+    base.solver.time_step = 1.0 / 80.0;
+    base.gait = GaitParams::symmetric(
+        2.0,
+        0.0,
+        Morphing::Rigid {
+            flap: FourierSeries::sine(25f64.to_radians()),
+            pitch: FourierSeries::constant(4f64.to_radians()),
+        },
+    );
+    for (mode, steps) in [(WakeMode::Prescribed, 40), (WakeMode::Free, 20)] {
+        let mut half = base.clone();
+        half.wake.mode = mode;
+        half.solver.steps = steps;
+        assert!(half.uses_mirror_symmetry());
+        let mut full = half.clone();
+        full.wake.symmetry = wakegait_core::wake::Symmetry::Off;
+        let a = simulate(&half, &mut |_| {}).unwrap();
+        let b = simulate(&full, &mut |_| {}).unwrap();
+        let peak = b.records.iter().fold(0.0_f64, |m, r| m.max(r.force.norm()));
+        let gmax = b
+            .records
+            .iter()
+            .flat_map(|r| r.gamma.iter())
+            .fold(0.0_f64, |m, g| m.max(g.abs()));
+        assert!(peak > 1e-3 && gmax > 0.0);
+        let (mut df, mut dg) = (0.0_f64, 0.0_f64);
+        for (x, y) in a.records.iter().zip(&b.records) {
+            df = df.max((x.force - y.force).norm() / peak);
+            for (g, h) in x.gamma.iter().zip(&y.gamma) {
+                dg = dg.max((g - h).abs() / gmax);
+            }
+        }
+        println!("{mode:?}: max |dF| {df:.2e} of the peak, max |dG| {dg:.2e} of the largest");
+        assert!(df <= 1e-12 && dg <= 1e-12, "{mode:?}: {df}, {dg}");
+    }
+}

@@ -52,7 +52,7 @@ pub enum CoreModel {
     /// the wake ring c rows behind the trailing edge, and r_c0 = 0.03 × the wing's standard
     /// mean chord (`unsteady_ring_vortex_lattice_method.py`). Its r_c is this radius; its
     /// growth is [`crate::wake::CoreGrowth`]'s Bhagwat–Leishman law with ν' = λν and a₁' = λa₁
-    /// (see [`crate::fixtures::ptera_flap_case`]). (The GitHub sources of 2025-08, v3.x,
+    /// (see `fixtures::ptera_flap_case`). (The GitHub sources of 2025-08, v3.x,
     /// `aerodynamics.py`, have the same kernel without r_c0: singular bound rings.)
     Scully {
         /// Core radius r_c \[m\].
