@@ -8,11 +8,10 @@
 //!
 //! `cargo run --release -p wakegait-core --example vorticity_rows -- [ROUNDS]` (default 3).
 
-use std::f64::consts::PI;
 use std::time::Instant;
-use wakegait_core::biot_savart::Segments;
 use wakegait_core::field::vorticity::vorticity_on_grid_above_on;
 use wakegait_core::field::{Grid, GridResolution};
+use wakegait_core::fixtures::heaving_wake_lattice;
 use wakegait_core::simd::{cpu_name, supported_paths};
 
 /// CPU time of the calling thread [s] (Linux `/proc/thread-self/stat`, clock ticks of 10 ms);
@@ -36,24 +35,7 @@ fn main() {
             }
         },
     };
-    let (rows, cols) = (125, 100);
-    let node = |r: usize, c: usize| {
-        let x = 0.5 * r as f64 / rows as f64;
-        let y = -0.17 + 0.34 * c as f64 / cols as f64;
-        [
-            x,
-            y,
-            0.05 * (2.0 * PI * x / 0.5).sin() * (1.0 - (y / 0.17).powi(2)).max(0.0).sqrt(),
-        ]
-    };
-    let mut s = Segments::default();
-    for r in 0..rows {
-        for c in 0..cols {
-            let g = 0.05 * (2.0 * PI * r as f64 / rows as f64).cos();
-            s.push(node(r, c), node(r + 1, c), g);
-            s.push(node(r, c), node(r, c + 1), g);
-        }
-    }
+    let s = heaving_wake_lattice(125, 100);
     let grid = match Grid::around_segments(&s, 0.04, GridResolution::MaxPoints(250_000)) {
         Ok(g) => g,
         Err(e) => {

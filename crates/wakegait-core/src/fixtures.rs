@@ -160,3 +160,30 @@ pub fn ptera_flap_case(nc: usize, ns: usize, spc: usize) -> CaseParams {
         snapshot_steps: vec![],
     }
 }
+
+/// A wake-like lattice: `rows` shed rows × `cols` span stations over 0.5 m × 0.34 m (x from 0,
+/// y from −0.17 m), heaving ±5 cm along x with an elliptic spanwise envelope; each node (r, c)
+/// has a streamwise (trailing) edge to (r + 1, c) and a spanwise (shed) edge to (r, c + 1),
+/// both of Γ = 0.05 cos(2π r/rows) m²/s. 125 × 100 gives 25 000 segments (the vorticity
+/// timings of `tests/validation_field.rs` and `examples/vorticity_rows.rs`).
+pub fn heaving_wake_lattice(rows: usize, cols: usize) -> Segments {
+    use std::f64::consts::PI;
+    let node = |r: usize, c: usize| {
+        let x = 0.5 * r as f64 / rows as f64;
+        let y = -0.17 + 0.34 * c as f64 / cols as f64;
+        [
+            x,
+            y,
+            0.05 * (2.0 * PI * x / 0.5).sin() * (1.0 - (y / 0.17).powi(2)).max(0.0).sqrt(),
+        ]
+    };
+    let mut s = Segments::default();
+    for r in 0..rows {
+        for c in 0..cols {
+            let g = 0.05 * (2.0 * PI * r as f64 / rows as f64).cos();
+            s.push(node(r, c), node(r + 1, c), g);
+            s.push(node(r, c), node(r, c + 1), g);
+        }
+    }
+    s
+}

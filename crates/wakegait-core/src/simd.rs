@@ -98,7 +98,8 @@ pub struct SimdError {
     pub reason: &'static str,
 }
 
-fn supported_names() -> String {
+/// The names of the paths this CPU supports, comma-separated.
+pub(crate) fn supported_names() -> String {
     supported_paths()
         .iter()
         .map(|p| p.name())

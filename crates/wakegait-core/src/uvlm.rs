@@ -797,8 +797,9 @@ pub fn check_gait(gait: &crate::kinematics::GaitParams) -> Result<(), ParamError
     Ok(())
 }
 
-/// The lattice's columns and active rings of a case, as [`simulate`] builds them.
-fn case_columns(case: &CaseParams) -> Result<(Columns, Vec<usize>), SimError> {
+/// The kinematics of `case` and the lattice's columns on them (module docs, "Morphing
+/// wings"; a rigid wing's segments share one pose, so its wrists need no split).
+fn case_kinematics(case: &CaseParams) -> Result<(Kinematics, Columns), SimError> {
     let wing = Wing::new(case.wing)?;
     let elements =
         BladeElements::with_spacing(&wing, case.solver.elements, case.aero.spanwise_spacing)?;
@@ -810,6 +811,12 @@ fn case_columns(case: &CaseParams) -> Result<(Columns, Vec<usize>), SimError> {
     };
     let rigid = |g: &Morphing| matches!(g, Morphing::Rigid { .. });
     let cols = Columns::new(&kin, !(rigid(&case.gait.left) && rigid(&case.gait.right)));
+    Ok((kin, cols))
+}
+
+/// The lattice's columns and active rings of a case, as [`simulate`] builds them.
+fn case_columns(case: &CaseParams) -> Result<(Columns, Vec<usize>), SimError> {
+    let (_, cols) = case_kinematics(case)?;
     let np = cols.gap.len();
     let m = match case.aero.model {
         crate::aero::AeroModel::Uvlm(p) => p.chordwise_panels,
@@ -973,9 +980,8 @@ pub fn simulate(
     params: &UvlmParams,
     observer: &mut dyn FnMut(Progress),
 ) -> Result<SimulationResult, SimError> {
-    let wing = Wing::new(case.wing)?;
-    let elements =
-        BladeElements::with_spacing(&wing, case.solver.elements, case.aero.spanwise_spacing)?;
+    let (kin, cols) = case_kinematics(case)?;
+    let (wing, elements) = (kin.wing, kin.elements.clone());
     ParamError::check_positive("solver.time_step", case.solver.time_step)?;
     ParamError::check_positive("flight.speed", case.body.speed)?;
     ParamError::check_positive("gait.frequency", case.gait.frequency)?;
@@ -988,16 +994,7 @@ pub fn simulate(
         )
         .into());
     }
-    let kin = Kinematics {
-        wing,
-        elements: elements.clone(),
-        gait: case.gait.clone(),
-        body: case.body,
-    };
     let (n, m) = (elements.n, params.chordwise_panels);
-    // A rigid wing's segments share one pose: its wrist needs no split.
-    let rigid = |g: &Morphing| matches!(g, Morphing::Rigid { .. });
-    let cols = Columns::new(&kin, !(rigid(&case.gait.left) && rigid(&case.gait.right)));
     let np = cols.gap.len();
     // The active rings (not in a gap column), p-major like the lattice.
     let active: Vec<usize> = (0..m * np).filter(|&k| !cols.gap[k % np]).collect();
@@ -1301,17 +1298,7 @@ pub fn simulate(
 /// [`simulate`] but the newest is one of them). `wake` is the [`SimulationResult::final_wake`]
 /// of [`simulate`] on `case`.
 pub fn element_wake(case: &CaseParams, wake: &Wake) -> Result<Wake, SimError> {
-    let wing = Wing::new(case.wing)?;
-    let elements =
-        BladeElements::with_spacing(&wing, case.solver.elements, case.aero.spanwise_spacing)?;
-    let kin = Kinematics {
-        wing,
-        elements,
-        gait: case.gait.clone(),
-        body: case.body,
-    };
-    let rigid = |g: &Morphing| matches!(g, Morphing::Rigid { .. });
-    let cols = Columns::new(&kin, !(rigid(&case.gait.left) && rigid(&case.gait.right)));
+    let (_, cols) = case_kinematics(case)?;
     if wake.columns != cols.gap.len() + 1 {
         return Err(ParamError::new(
             "wake.columns",

@@ -410,18 +410,7 @@ fn scully_line_vortex_profile_and_peak() {
     // |u| resolved to ~1e-16, so ρ to ~1e-8 relative; 1e-6), of Γ/(4π r_c) (1e-6, the
     // finite-length factor).
     let speed = |rho: f64| norm(fast_one(a, b, g, [rho, 0.0, 0.0], core));
-    let (mut lo, mut hi) = (0.5 * rc, 2.0 * rc);
-    let phi = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        let m1 = hi - phi * (hi - lo);
-        let m2 = lo + phi * (hi - lo);
-        if speed(m1) < speed(m2) {
-            lo = m1;
-        } else {
-            hi = m2;
-        }
-    }
-    assert_close!(0.5 * (lo + hi) / rc, 1.0, 1e-6, 0.0);
+    assert_close!(peak_radius(speed, 0.5 * rc, 2.0 * rc) / rc, 1.0, 1e-6, 0.0);
     assert_close!(speed(rc), g / (4.0 * PI * rc), 1e-6, 0.0);
     // Far from the core the factor is 1 − r_c²/ρ² + O(ρ⁻⁴): at ρ = 100 r_c, 1/(1 + 1e-4).
     let p = [100.0 * rc, 0.0, 0.0];
@@ -452,19 +441,13 @@ fn lamb_oseen_peak_at_documented_radius() {
             CoreModel::LambOseen { radius: rc },
         ))
     };
-    let (mut lo, mut hi) = (0.5 * rc, 2.0 * rc);
-    let phi = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        let m1 = hi - phi * (hi - lo);
-        let m2 = lo + phi * (hi - lo);
-        if speed(m1) < speed(m2) {
-            lo = m1;
-        } else {
-            hi = m2;
-        }
-    }
     // A maximum is flat: |u| is resolved to ~1e-16, so ρ to ~√(1e-16) relative ≈ 1e-8; 1e-6.
-    assert_close!(0.5 * (lo + hi) / rc, LAMB_OSEEN_PEAK_RADIUS, 1e-6, 0.0);
+    assert_close!(
+        peak_radius(speed, 0.5 * rc, 2.0 * rc) / rc,
+        LAMB_OSEEN_PEAK_RADIUS,
+        1e-6,
+        0.0
+    );
     // Peak speed (1 − e^{−α})/√α · Γ/(2π r_c) = 0.638 Γ/(2π r_c), finite-length factor 1e-6.
     let vmax = (1.0 - (-al).exp()) / al.sqrt() * g / (2.0 * PI * rc);
     assert_close!(speed(LAMB_OSEEN_PEAK_RADIUS * rc), vmax, 2e-6, 0.0);
@@ -678,4 +661,20 @@ proptest! {
             }
         }
     }
+}
+
+/// The maximum of a unimodal `speed(ρ)` on [lo, hi] by golden-section search (80 steps: the
+/// bracket shrinks by 0.618⁸⁰ ≈ 2e-17, below the flat maximum's resolution).
+fn peak_radius(speed: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        let m1 = hi - phi * (hi - lo);
+        let m2 = lo + phi * (hi - lo);
+        if speed(m1) < speed(m2) {
+            lo = m1;
+        } else {
+            hi = m2;
+        }
+    }
+    0.5 * (lo + hi)
 }

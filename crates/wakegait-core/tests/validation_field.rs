@@ -410,24 +410,7 @@ fn fields_do_not_depend_on_thread_count() {
 #[test]
 #[ignore]
 fn timing_vorticity_on_grid_1e6_points() {
-    let (rows, cols) = (125, 100);
-    let node = |r: usize, c: usize| {
-        let x = 0.5 * r as f64 / rows as f64;
-        let y = -0.17 + 0.34 * c as f64 / cols as f64;
-        [
-            x,
-            y,
-            0.05 * (2.0 * PI * x / 0.5).sin() * (1.0 - (y / 0.17).powi(2)).max(0.0).sqrt(),
-        ]
-    };
-    let mut s = Segments::default();
-    for r in 0..rows {
-        for c in 0..cols {
-            let g = 0.05 * (2.0 * PI * r as f64 / rows as f64).cos();
-            s.push(node(r, c), node(r + 1, c), g); // streamwise (trailing) edge
-            s.push(node(r, c), node(r, c + 1), g); // spanwise (shed) edge
-        }
-    }
+    let s = wakegait_core::fixtures::heaving_wake_lattice(125, 100);
     let grid = Grid::around_segments(&s, 0.04, GridResolution::MaxPoints(1_000_000)).unwrap();
     let t0 = std::time::Instant::now();
     let w = vorticity_on_grid(&s, &grid, 0.01, 4.0).unwrap();

@@ -36,10 +36,11 @@
 //! Δt: at n = 40, 20 spans of travel at Δt = 0.5 c̄/U give C_L +0.02 % and e − 1 0.042 instead
 //! of 0.040 (a bias common to all resolutions); Δt = 0.25 … 1 c̄/U moves C_L by ≤ 0.015 %.
 
+mod common;
+
 use wakegait_core::aero::{AeroModel, AeroParams};
 use wakegait_core::biot_savart::CoreModel;
-use wakegait_core::geometry::{Mount, Planform, WingParams};
-use wakegait_core::kinematics::{BodyParams, FourierSeries, GaitParams, Morphing};
+use wakegait_core::geometry::Planform;
 use wakegait_core::simulation::{CaseParams, SolverParams, simulate};
 use wakegait_core::uvlm::{BoundCore, UvlmParams};
 use wakegait_core::wake::{WakeMode, WakeParams};
@@ -56,53 +57,29 @@ const TRAVEL_SPANS: f64 = 6.0;
 
 /// `m` × `elements` panels, Δt = `dt_chords` c̄/U, run for `travel_spans` spans.
 fn elliptic_case(m: usize, elements: usize, dt_chords: f64, travel_spans: f64) -> CaseParams {
-    let span = AR * C;
+    let mut case = common::rigid_case(Planform::Elliptic, AR * C, C, ALPHA_DEG.to_radians());
     let dt = dt_chords * C;
-    let steps = (travel_spans * span / dt).round() as usize;
-    CaseParams {
-        wing: WingParams {
-            span,
-            mean_chord: C,
-            proximal_span: 0.25 * span,
-            planform: Planform::Elliptic,
-            mount: Mount::CENTRE_LINE,
-            pitch_axis: Default::default(),
-        },
-        gait: GaitParams::symmetric(
-            1.0,
-            0.0,
-            Morphing::Rigid {
-                flap: FourierSeries::constant(0.0),
-                pitch: FourierSeries::constant(0.0),
-            },
-        ),
-        body: BodyParams {
-            speed: 1.0,
-            pitch: ALPHA_DEG.to_radians(),
-            heave_amplitude: 0.0,
-        },
-        aero: AeroParams {
-            model: AeroModel::Uvlm(UvlmParams {
-                chordwise_panels: m,
-                bound_core: BoundCore::Model(CoreModel::None),
-                ..UvlmParams::default()
-            }),
-            added_mass: false,
-            ..AeroParams::default()
-        },
-        solver: SolverParams {
-            elements,
-            time_step: dt,
-            steps,
-        },
-        wake: WakeParams {
-            mode: WakeMode::Prescribed,
-            core: CoreModel::None,
-            core_growth: None,
-            ..WakeParams::default()
-        },
-        snapshot_steps: vec![],
-    }
+    case.aero = AeroParams {
+        model: AeroModel::Uvlm(UvlmParams {
+            chordwise_panels: m,
+            bound_core: BoundCore::Model(CoreModel::None),
+            ..UvlmParams::default()
+        }),
+        added_mass: false,
+        ..AeroParams::default()
+    };
+    case.solver = SolverParams {
+        elements,
+        time_step: dt,
+        steps: (travel_spans * case.wing.span / dt).round() as usize,
+    };
+    case.wake = WakeParams {
+        mode: WakeMode::Prescribed,
+        core: CoreModel::None,
+        core_growth: None,
+        ..WakeParams::default()
+    };
+    case
 }
 
 /// (C_L, e) of the last step: C_L on S = b c̄, e = C_L²/(π AR C_Di).

@@ -307,3 +307,28 @@ fn differences_of_method() {
         "{laminar:?}"
     );
 }
+
+/// wakegait's default arithmetic of the wake's sums (f32, `Summation::Auto`) on the same case
+/// moves the loads by round-off only: every step's force within 1e-5 of the peak force of the
+/// f64 direct-sum run (measured 4.2e-7; f32 carries ~1e-7 per term, which the free wake
+/// carries over 90 steps). This is what the `uvlm_bench` timing of the f32 run relies on.
+#[test]
+fn default_f32_sums_give_the_f64_loads() {
+    let case = ptera_flap_case(4, 10, 30);
+    let mut case32 = case.clone();
+    case32.wake.precision = wakegait_core::wake::Precision::F32;
+    case32.wake.summation = wakegait_core::treecode::Summation::default();
+    let a = simulate(&case, &mut |_| {}).expect("run");
+    let b = simulate(&case32, &mut |_| {}).expect("run");
+    let peak = a.records.iter().fold(0.0_f64, |m, r| m.max(r.force.norm()));
+    let diff = a
+        .records
+        .iter()
+        .zip(&b.records)
+        .fold(0.0_f64, |m, (x, y)| m.max((x.force - y.force).norm()));
+    println!(
+        "f32 against f64 sums: max |dF| {:.2e} of the peak",
+        diff / peak
+    );
+    assert!(peak > 0.0 && diff <= 1e-5 * peak, "{diff} of {peak}");
+}

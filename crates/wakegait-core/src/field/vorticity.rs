@@ -245,14 +245,7 @@ pub fn vorticity_on_grid_above(
     cutoff_sigmas: f64,
     floor: f64,
 ) -> Result<Vec<[f64; 3]>, ParamError> {
-    grid_above(
-        RowLanes::for_path(simd_path()),
-        segments,
-        grid,
-        sigma,
-        cutoff_sigmas,
-        floor,
-    )
+    vorticity_on_grid_above_on(simd_path(), segments, grid, sigma, cutoff_sigmas, floor)
 }
 
 /// As [`vorticity_on_grid_above`] on the SIMD path `path` (not the process's choice): for
@@ -288,11 +281,7 @@ fn check_path(path: SimdPath) -> Result<(), ParamError> {
             f64::NAN,
             format!(
                 "a path this CPU supports: {}",
-                crate::simd::supported_paths()
-                    .iter()
-                    .map(|p| p.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                crate::simd::supported_names()
             ),
         ))
     }
