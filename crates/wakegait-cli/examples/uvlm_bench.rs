@@ -1,10 +1,11 @@
 //! UVLM timings and the paper case under both models (issue 19).
 //!
 //! ```sh
-//! cargo run --release -p wakegait-cli --example uvlm_bench [ptera]
+//! cargo run --release -p wakegait-cli --example uvlm_bench [ptera | ptera-f32 N]
 //! ```
 //!
-//! With the argument `ptera` only part 1 runs (for a profiler).
+//! With the argument `ptera` only part 1 runs; with `ptera-f32 N` only its default-arithmetic
+//! run, N times (for a profiler).
 //!
 //! 1. PteraSoftware's flapping case at its resolution and with its method (4 × 10 panels per
 //!    semi-wing, Δt = T/30, 3 cycles, free wake by forward Euler, direct f64 sums; the case of
@@ -33,6 +34,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut case32 = case.clone();
     case32.wake.precision = wakegait_core::wake::Precision::F32;
     case32.wake.summation = wakegait_core::treecode::Summation::default();
+    // `ptera-f32 N`: only the default-arithmetic run, N times (for a profiler).
+    if std::env::args().nth(1).as_deref() == Some("ptera-f32") {
+        let n: usize = std::env::args()
+            .nth(2)
+            .and_then(|a| a.parse().ok())
+            .unwrap_or(20);
+        let t0 = Instant::now();
+        for _ in 0..n {
+            simulate(&case32, &mut |_| {})?;
+        }
+        println!(
+            "{n} runs, f32 sums: {:.4} s each",
+            t0.elapsed().as_secs_f64() / n as f64
+        );
+        return Ok(());
+    }
     let mut forces = Vec::new();
     for (label, c) in [("f64 direct sums", &case), ("f32 sums (default)", &case32)] {
         let mut best = f64::INFINITY;
