@@ -340,11 +340,14 @@ fn a_uvlm_run_writes_the_same_outputs() {
     let mut sets = vec![];
     for model in ["ullt", "uvlm"] {
         let (o, out) = run_case(&format!("outputs-{model}"), &case(model));
-        assert!(
-            o.status.success(),
-            "{model}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{model}: {err}");
+        // The one-axis gait keeps each wing on its side: no warning, a null entry.
+        assert!(!err.contains("warning"), "{model}: {err}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert!(summary["cases"][0]["wing_crossing"].is_null(), "{summary}");
         let mut set = output_set(&out);
         for (name, csv) in &mut set {
             // The number of rolled-up vortices depends on the wake, not on the layout.
@@ -514,7 +517,10 @@ fn figures_and_vtk_files_of_a_run_are_valid() {
 
 /// The UVLM on the three-axes preset (ruled hand-wing membrane, a wake with two columns per
 /// wrist) runs through the whole output chain, figures included (the field lattice used to
-/// index the wrist columns as blade-element columns and panic).
+/// index the wrist columns as blade-element columns and panic), and says that its wings cross
+/// under the body (uvlm.rs "Known limit"; the preset's membrane hand wings cross by 17 mm at
+/// 100 steps per cycle, validation_uvlm_geometry.rs): a warning on stderr and the
+/// `wing_crossing` entry of summary.json.
 #[test]
 fn uvlm_three_axes_run_writes_its_figures() {
     let toml = r#"
@@ -535,7 +541,21 @@ figures = true
 vtk = false
 "#;
     let (o, out) = run_case("uvlm3", toml);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning: case \"uvlm3\": the two wings cross the symmetry plane")
+            && err.contains("the hand wings by"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let c = &summary["cases"][0]["wing_crossing"];
+    // At 12 steps per cycle the steps at 90° and 120° are among the crossing ones (72°–126°).
+    assert!(c["steps"].as_u64().unwrap() >= 2, "{c}");
+    let depth = c["hand_wings"]["depth_m"].as_f64().unwrap();
+    assert!(depth > 0.005 && depth <= 0.0173, "{c}");
+    assert_eq!(c["hand_wings"]["edge"], "trailing", "{c}");
     let figs = out.join("uvlm3").join("figures");
     for f in ["wing_gamma.png", "forces.png"] {
         let len = std::fs::metadata(figs.join(f))

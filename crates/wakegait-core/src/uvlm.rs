@@ -65,16 +65,20 @@
 //! over the cycle (condition ≤ 6.9·10²; the one-axis case 5.66). An explicit
 //! [`BoundCore::Model`] is used as given.
 //!
-//! **Known limit: the two wings meet under the body.** With the three-axes preset's 20°
-//! feathering about the leading-edge spar, the folded hand wings' trailing edges pass the
-//! symmetry plane at the bottom of the downstroke (phase ≈ 65°–95°: the right tip's
-//! collocation points reach y = +15 mm): the left and right wings pass through each other, a
-//! property of the kinematics, not of the lattice. The UVLM's loads show it (single-step
+//! **Known limit: the two wings meet under the body.** On the three-axes preset the two
+//! surfaces cross the body's symmetry plane at phase 72°–126° ([`wing_crossing`], 40
+//! elements, 100 steps per cycle): the membrane's hand-wing tips by 17.3 mm (trailing edges)
+//! and the arm wings' root trailing edges by 8.2 mm (roots on the centre line, feathered 20°
+//! about the leading-edge spar). The pose's own hand-wing sections stay on their sides: the
+//! hand wings cross because of the membrane rule above (each hand chord parallel to the
+//! feathered wrist chord), not because of the gait. The UVLM's loads show it (single-step
 //! force jumps of the order of the peak force at 40 × 4); the lifting line, which sees only
-//! the quarter-chord line, does not. Measured on the preset without sweep at 20 × 2 panels,
+//! the quarter-chord line, does not. Runs report the crossing (`summary.json`
+//! `wing_crossing`, and a warning). Measured on the preset without sweep at 20 × 2 panels,
 //! prescribed wake, T/50: the largest step change of |F| is 0.88 N (peak 0.71 N) with the
 //! leading-edge spar, 0.05 N (peak 0.11 N) with the pitch axis at ¼ chord
-//! (`wing.pitch_axis = 0.25`), whose trailing edges stay apart.
+//! (`wing.pitch_axis = 0.25`), whose surfaces still cross, by less (membrane hand wings
+//! 13.0 mm without sweep, 8.3 mm with the preset's sweep).
 //!
 //! Ring and edge conventions are the wake's ([`crate::wake`]): ring (p, i) is traversed
 //! `front[i+1] → front[i] → back[i] → back[i+1]`, so G > 0 puts the bound vortex along −e_s and
@@ -880,6 +884,129 @@ pub fn panel_lines(case: &CaseParams, t: f64) -> Result<Vec<Vec<[f64; 3]>>, SimE
     Ok(out)
 }
 
+/// Where the two wings of a case pass through each other (module docs, "Known limit: the two
+/// wings meet under the body"): the steps at which a point of one wing's surface lies on the
+/// other wing's side of the body's symmetry plane (y = the body's y), deeper than 10⁻⁶ of the
+/// span. For a mirror-symmetric gait such a point means the two surfaces intersect (each
+/// meets the plane along the same curve): hand wings that do would collide on a robot; arm
+/// wings that do near their roots overlap inside the body, which the lattice does not model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WingCrossing {
+    /// Steps of the run (of 0..=`solver.steps`) at which the wings cross.
+    pub steps: usize,
+    /// Gait phase of the first and last crossing step within a cycle \[rad\], in [0, 2π):
+    /// the crossing steps' phases span `first_phase` to `last_phase` going up (through 2π if
+    /// `last_phase < first_phase`).
+    pub first_phase: f64,
+    /// See `first_phase` \[rad\].
+    pub last_phase: f64,
+    /// The deepest point of the arm wings (proximal segments), if they cross.
+    pub arm: Option<CrossingPoint>,
+    /// The deepest point of the hand wings (distal segments), if they cross.
+    pub hand: Option<CrossingPoint>,
+}
+
+/// The deepest point of one segment kind in a [`WingCrossing`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrossingPoint {
+    /// Depth beyond the symmetry plane \[m\].
+    pub depth: f64,
+    /// Time \[s\].
+    pub time: f64,
+    /// The wing section (side, span position from the segment's wing root).
+    pub section: Section,
+    /// Whether the point is the section's trailing edge (else its leading edge).
+    pub trailing_edge: bool,
+}
+
+impl WingCrossing {
+    /// The larger of the arm and hand wings' depths \[m\].
+    pub fn max_depth(&self) -> f64 {
+        [self.arm, self.hand]
+            .iter()
+            .flatten()
+            .fold(0.0, |m, p| m.max(p.depth))
+    }
+}
+
+/// The crossing of `case`'s two wings over its run, if any (a check of the kinematics at every
+/// output step; `None` if the wings stay on their own sides), on the surface the case's model
+/// sees: the UVLM's membrane of [`panel_lines`], or for the lifting line the pose's own
+/// sections. The leading- and trailing-edge points of every wing section are tested (a panel
+/// is bilinear in them, so its extreme y is at one of them); body sections are not.
+pub fn wing_crossing(case: &CaseParams) -> Result<Option<WingCrossing>, SimError> {
+    use crate::geometry::Side;
+    let (cols, _) = case_columns(case)?;
+    let ruled =
+        matches!(case.aero.model, crate::aero::AeroModel::Uvlm(_)) && hand_membrane(&cols.kin);
+    let tol = 1e-6 * case.wing.span;
+    let dt = case.solver.time_step;
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let edges = &cols.kin.elements.edges;
+    let mut ws = WingState::default();
+    let (mut arm, mut hand): (Option<CrossingPoint>, Option<CrossingPoint>) = (None, None);
+    let mut phases = Vec::new();
+    for step in 0..=case.solver.steps {
+        let t = step as f64 * dt;
+        membrane_state(&cols.kin, ruled, t, &mut ws)?;
+        let y0 = ws.body_position.y;
+        let mut crossed = false;
+        for (j, sec) in edges.iter().enumerate() {
+            let deepest = match sec.segment {
+                Segment::Body => continue,
+                Segment::Proximal => &mut arm,
+                Segment::Distal => &mut hand,
+            };
+            for (p, trailing_edge) in [(ws.edge_leading[j], false), (ws.edge_trailing[j], true)] {
+                let depth = match sec.side {
+                    Side::Left => y0 - p.y,
+                    Side::Right => p.y - y0,
+                };
+                if depth > tol {
+                    crossed = true;
+                    if deepest.is_none_or(|d| depth > d.depth) {
+                        *deepest = Some(CrossingPoint {
+                            depth,
+                            time: t,
+                            section: *sec,
+                            trailing_edge,
+                        });
+                    }
+                }
+            }
+        }
+        if crossed {
+            phases.push((case.gait.frequency * t * two_pi).rem_euclid(two_pi));
+        }
+    }
+    if phases.is_empty() {
+        return Ok(None);
+    }
+    let (first_phase, last_phase) = phase_span(&mut phases);
+    Ok(Some(WingCrossing {
+        steps: phases.len(),
+        first_phase,
+        last_phase,
+        arm,
+        hand,
+    }))
+}
+
+/// The shortest arc [first, last] of the circle [0, 2π) that holds every phase of `phases`
+/// (sorted here): it starts after the widest gap between neighbours.
+fn phase_span(phases: &mut [f64]) -> (f64, f64) {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    phases.sort_by(f64::total_cmp);
+    let n = phases.len();
+    let (mut gap, mut start) = (phases[0] + two_pi - phases[n - 1], 0);
+    for k in 1..n {
+        if phases[k] - phases[k - 1] > gap {
+            (gap, start) = (phases[k] - phases[k - 1], k);
+        }
+    }
+    (phases[start], phases[(start + n - 1) % n])
+}
+
 fn to_points(p: &[V3]) -> Points {
     let mut out = Points::with_capacity(p.len());
     for q in p {
@@ -1489,6 +1616,22 @@ mod tests {
     /// The vector kernel's influence matrix equals the scalar kernel's to 1e-12 of its
     /// largest entry (the kernels' per-interaction agreement, DESIGN.md §6), and it is
     /// bitwise the same on one thread as on the pool's (one task per edge).
+    #[test]
+    fn phase_span_is_the_shortest_arc_through_every_phase() {
+        let d = |x: f64| x.to_radians();
+        let deg = |(a, b): (f64, f64)| (a.to_degrees().round(), b.to_degrees().round());
+        assert_eq!(
+            deg(phase_span(&mut [d(90.0), d(72.0), d(126.0)])),
+            (72.0, 126.0)
+        );
+        // Through 0: 350°, 5°, 20° is the arc 350° → 20°.
+        assert_eq!(
+            deg(phase_span(&mut [d(5.0), d(350.0), d(20.0)])),
+            (350.0, 20.0)
+        );
+        assert_eq!(deg(phase_span(&mut [d(40.0)])), (40.0, 40.0));
+    }
+
     #[test]
     fn influence_matrix_matches_the_scalar_kernel_on_any_thread_count() {
         let case = crate::fixtures::ptera_flap_case(4, 10, 30);

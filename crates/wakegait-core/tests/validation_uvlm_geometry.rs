@@ -20,6 +20,10 @@
 //!    steps ≤ 0.4 of the cycle's largest |F| (a smooth signal with 3 harmonics changes by
 //!    ≈ 3 · 2π/50 ≈ 0.38 of its amplitude per step at most; the rotated hand wing gave
 //!    −8.6 N spikes on a 0.1 N signal).
+//! 4. **Where the wings cross** (`uvlm::wing_crossing`, uvlm.rs "Known limit"): the preset's
+//!    membrane hand wings cross the symmetry plane by 17.283 mm, the arm wings' roots by
+//!    8.2385 mm, at phase 72°–126°; the pose's own hand wings do not; the one-axis preset
+//!    does not cross. Geometry, the same on every path: pinned to 1e-6 m.
 
 mod common;
 
@@ -27,7 +31,7 @@ use wakegait_core::aero::AeroModel;
 use wakegait_core::geometry::Planform;
 use wakegait_core::kinematics::{FourierSeries, Morphing, ShapeFunctions, presets};
 use wakegait_core::simulation::{CaseParams, simulate};
-use wakegait_core::uvlm::{UvlmParams, influence_singular_values};
+use wakegait_core::uvlm::{UvlmParams, influence_singular_values, wing_crossing};
 use wakegait_core::wake::WakeMode;
 
 fn uvlm_case(morphing: Morphing, elements: usize, m: usize, spc: usize) -> CaseParams {
@@ -114,4 +118,65 @@ fn loads_are_continuous_in_sweep_through_zero() {
         }
     }
     println!("{}", report.join("\n"));
+}
+
+#[test]
+fn the_three_axes_preset_crosses_its_wings_under_the_body() {
+    // The crossing is geometry: the same kinematics on every path and machine (rounding moves
+    // a depth by ~1e-16 m), so the measured values are pinned to their printed digits.
+    let three = uvlm_case(Morphing::ThreeAxes(presets::three_axes()), 40, 4, 100);
+    let x = wing_crossing(&three)
+        .unwrap()
+        .expect("the preset's hand wings cross");
+    let (a, b) = (x.first_phase.to_degrees(), x.last_phase.to_degrees());
+    println!(
+        "three-axes, UVLM membrane: {} steps, phase {a:.1}..{b:.1} deg",
+        x.steps
+    );
+    println!("  hand {:?}\n  arm {:?}", x.hand, x.arm);
+    // Measured: 16 of 101 steps, phase 72.0..126.0 deg (steps of 3.6 deg); the hand wings'
+    // tips 17.283 mm across at t = 0.13 s (the right tip, r = 0.15088 m; its mirror, the
+    // left tip, as deep), trailing edge.
+    assert_eq!(x.steps, 16);
+    assert!(
+        (a - 72.0).abs() < 1e-9 && (b - 126.0).abs() < 1e-9,
+        "{a}, {b}"
+    );
+    let h = x.hand.expect("the hand wings cross");
+    assert!((h.depth - 0.017283).abs() < 1e-6, "{h:?}");
+    assert!(
+        h.trailing_edge && (h.section.r - 0.15088).abs() < 1e-5,
+        "{h:?}"
+    );
+    // The arm wings' root trailing edges (feathered about the leading-edge spar, roots on the
+    // centre line): 8.238 mm at t = 0.14 s, the same on both surfaces.
+    let a = x.arm.expect("the arm wings' roots cross");
+    assert!(
+        (a.depth - 0.0082385).abs() < 1e-6 && a.section.r == 0.0,
+        "{a:?}"
+    );
+    // The lifting line's surface, the pose's own hand-wing sections: its hand wings stay on
+    // their sides; what crosses there is the UVLM's membrane (uvlm.rs "Known limit").
+    let mut ullt = three.clone();
+    ullt.aero.model = AeroModel::Ullt;
+    let y = wing_crossing(&ullt)
+        .unwrap()
+        .expect("the pose's arm wings cross");
+    println!(
+        "three-axes, pose sections:\n  hand {:?}\n  arm {:?}",
+        y.hand, y.arm
+    );
+    assert_eq!(y.hand, None);
+    assert_eq!(y.arm, x.arm);
+    // The one-axis preset folds in the stroke plane only: no crossing.
+    let one = uvlm_case(
+        Morphing::OneAxis {
+            humerus: presets::humerus(),
+            radius: presets::radius(),
+        },
+        40,
+        4,
+        100,
+    );
+    assert_eq!(wing_crossing(&one).unwrap(), None);
 }

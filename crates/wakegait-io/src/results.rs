@@ -167,6 +167,76 @@ pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Valu
     })
 }
 
+/// `summary.json`'s `wing_crossing`: null, or where the two wings pass through each other
+/// ([`wakegait_core::uvlm::wing_crossing`]; phases in degrees as everywhere at the interface),
+/// with the deepest point of the arm and of the hand wings (null where they do not cross).
+pub fn wing_crossing_json(c: Option<&wakegait_core::uvlm::WingCrossing>) -> Value {
+    let point = |p: &Option<wakegait_core::uvlm::CrossingPoint>| match p {
+        None => Value::Null,
+        Some(p) => json!({
+            "depth_m": p.depth,
+            "time_s": p.time,
+            "span_position_m": p.section.r,
+            "side": side_name(p.section.side),
+            "edge": if p.trailing_edge { "trailing" } else { "leading" },
+        }),
+    };
+    match c {
+        None => Value::Null,
+        Some(c) => json!({
+            "steps": c.steps,
+            "first_phase_deg": c.first_phase.to_degrees(),
+            "last_phase_deg": c.last_phase.to_degrees(),
+            "arm_wings": point(&c.arm),
+            "hand_wings": point(&c.hand),
+        }),
+    }
+}
+
+fn side_name(s: wakegait_core::geometry::Side) -> &'static str {
+    match s {
+        wakegait_core::geometry::Side::Left => "left",
+        wakegait_core::geometry::Side::Right => "right",
+    }
+}
+
+/// The warning the CLI prints for a crossing: where the hand wings cross (a collision), and
+/// under the UVLM for any crossing (its lattice sees it); `None` otherwise (the arm wings'
+/// roots overlapping inside the body change nothing for the lifting line).
+pub fn wing_crossing_warning(
+    case: &str,
+    c: Option<&wakegait_core::uvlm::WingCrossing>,
+    uvlm: bool,
+) -> Option<String> {
+    let c = c.filter(|c| uvlm || c.hand.is_some())?;
+    let part = |name: &str, p: &Option<wakegait_core::uvlm::CrossingPoint>| {
+        p.map(|p| {
+            format!(
+                "the {name} wings by {:.1} mm ({} edge of the {} one, {:.3} m from its root, t = {:.3} s)",
+                p.depth * 1e3,
+                if p.trailing_edge { "trailing" } else { "leading" },
+                side_name(p.section.side),
+                p.section.r,
+                p.time
+            )
+        })
+    };
+    let parts: Vec<String> = [part("hand", &c.hand), part("arm", &c.arm)]
+        .into_iter()
+        .flatten()
+        .collect();
+    Some(format!(
+        "warning: case \"{case}\": the two wings cross the symmetry plane at phase {:.0}°–{:.0}° \
+         ({} steps): {}. Hand wings that cross would collide on a robot, arm wings crossing at \
+         their roots overlap inside the body; the UVLM's loads jump at such steps \
+         (summary.json \"wing_crossing\", README \"UVLM\", known limit)",
+        c.first_phase.to_degrees(),
+        c.last_phase.to_degrees(),
+        c.steps,
+        parts.join("; ")
+    ))
+}
+
 /// Writes the CSV files of one case into `dir` (created if needed).
 pub fn write_case_tables(
     dir: &Path,
