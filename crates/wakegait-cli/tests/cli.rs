@@ -386,6 +386,34 @@ fn print_default_is_a_valid_case_file() {
     }
 }
 
+/// `wakegait check` says where a gait's wings cross before anything runs: the three-axes
+/// preset's membrane hand wings cross under the UVLM (a warning), the lifting line's pose
+/// hand wings do not (its arm roots do, inside the body: no warning).
+#[test]
+fn check_warns_where_the_wings_cross() {
+    let dir = temp_dir("check-crossing");
+    for (model, warns) in [("uvlm", true), ("ullt", false)] {
+        let p = dir.join(format!("{model}.toml"));
+        std::fs::write(
+            &p,
+            format!(
+                "name = \"x\"\n[gait]\nmorphing = \"three-axes\"\n[aero]\nmodel = \"{model}\"\n"
+            ),
+        )
+        .unwrap();
+        let c = bin().arg("check").arg(&p).output().unwrap();
+        let err = String::from_utf8_lossy(&c.stderr);
+        assert!(c.status.success(), "{model}: {err}");
+        assert!(String::from_utf8_lossy(&c.stdout).contains("x: ok (three-axes morphing"));
+        assert_eq!(
+            err.contains("warning: case \"x\": the two wings cross the symmetry plane")
+                && err.contains("the hand wings by"),
+            warns,
+            "{model}: {err}"
+        );
+    }
+}
+
 #[test]
 fn a_case_may_replace_the_inherited_time_grid() {
     // Top level gives steps_per_cycle/cycles; a [[case]] switching to duration/time_step

@@ -118,6 +118,17 @@ fn twin_experiment_each_method_from_the_command_line() {
             assert!(d[key].is_number(), "{method}: design.json {key}");
         }
         assert!((d["cost_m2"].as_f64().unwrap().sqrt() * 1e3 - rms).abs() < 1e-9);
+        // The best design's wing crossing (uvlm::wing_crossing) is in design.json, and under
+        // the lifting line a warning is printed exactly when its hand wings cross.
+        let crossing = d
+            .get("best_wing_crossing")
+            .expect("design.json best_wing_crossing");
+        let hands = !crossing.is_null() && !crossing["hand_wings"].is_null();
+        assert_eq!(
+            stderr(&o).contains("(best design)\": the two wings cross"),
+            hands,
+            "{crossing}"
+        );
         if method == "grid" {
             assert!((cp - TRUE_CP).abs() <= 0.02 && (sweep - TRUE_SWEEP).abs() <= 40.0 / 6.0);
             assert!(out.join("figures/rms_map.png").exists());
