@@ -31,11 +31,9 @@ pub fn check(path: &std::path::Path) -> Result<(), Failure> {
     // The gait's kinematics alone tell whether the two wings cross (uvlm::wing_crossing): the
     // same warning a run prints, before the run.
     for c in &cases {
-        let crossing = wakegait_core::uvlm::wing_crossing(&c.params)
+        let (_, warning) = wakegait_io::results::wing_crossing_report(&c.name, &c.params)
             .map_err(Failure::simulation(format!("case \"{}\"", c.name)))?;
-        let uvlm = matches!(c.params.aero.model, wakegait_core::aero::AeroModel::Uvlm(_));
-        let w = wakegait_io::results::wing_crossing_warning(&c.name, crossing.as_ref(), uvlm);
-        if let Some(w) = w {
+        if let Some(w) = warning {
             eprintln!("{w}");
         }
     }

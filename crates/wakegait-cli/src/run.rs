@@ -144,14 +144,10 @@ pub fn run_cases(
             }
             summary["free_flight"] = extra.clone();
         }
-        let crossing = wakegait_core::uvlm::wing_crossing(&case.params)
+        let (crossing, warning) = results::wing_crossing_report(&case.name, &case.params)
             .map_err(Failure::simulation(format!("case \"{}\"", case.name)))?;
-        summary["wing_crossing"] = results::wing_crossing_json(crossing.as_ref());
-        let uvlm = matches!(
-            case.params.aero.model,
-            wakegait_core::aero::AeroModel::Uvlm(_)
-        );
-        if let Some(w) = results::wing_crossing_warning(&case.name, crossing.as_ref(), uvlm) {
+        summary["wing_crossing"] = crossing;
+        if let Some(w) = warning {
             eprintln!("{w}");
         }
         summary["simulation_time_s"] = json!(sim_time);

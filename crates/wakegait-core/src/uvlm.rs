@@ -314,27 +314,27 @@ impl Lattice {
         (self.m + 1) * self.n + r * (self.n + 1) + j
     }
 
-    /// Merged circulation of every edge for ring circulations `g` (m × n).
+    /// The four edges of ring (p, i) with the sign of the ring's circulation on each: −1 on
+    /// span edge (p, i), +1 on (p+1, i), −1 on stream edge (p, i), +1 on (p, i+1) (module
+    /// docs).
+    fn ring_edges(&self, p: usize, i: usize) -> [(usize, f64); 4] {
+        [
+            (self.spanwise(p, i), -1.0),
+            (self.spanwise(p + 1, i), 1.0),
+            (self.streamwise(p, i), -1.0),
+            (self.streamwise(p, i + 1), 1.0),
+        ]
+    }
+
+    /// Merged circulation of every edge for ring circulations `g` (m × n): the signed sum of
+    /// the (at most two) rings it bounds, in ring order.
     fn edge_gamma(&self, g: &[f64]) -> Vec<f64> {
-        let (m, n) = (self.m, self.n);
-        let ring = |p: isize, i: isize| -> f64 {
-            if p < 0 || i < 0 || p >= m as isize || i >= n as isize {
-                0.0
-            } else {
-                g[p as usize * n + i as usize]
-            }
-        };
         let mut out = vec![0.0; self.edges.len()];
-        for r in 0..=m {
-            for i in 0..n {
-                let (r_, i_) = (r as isize, i as isize);
-                out[self.spanwise(r, i)] = ring(r_ - 1, i_) - ring(r_, i_);
-            }
-        }
-        for r in 0..m {
-            for j in 0..=n {
-                let (r_, j_) = (r as isize, j as isize);
-                out[self.streamwise(r, j)] = ring(r_, j_ - 1) - ring(r_, j_);
+        for p in 0..self.m {
+            for i in 0..self.n {
+                for (e, sign) in self.ring_edges(p, i) {
+                    out[e] += sign * g[p * self.n + i];
+                }
             }
         }
         out
@@ -470,14 +470,7 @@ impl Lattice {
         for p in 0..m {
             for i in 0..n {
                 let k = p * n + i;
-                // Ring (p, i): −1 on span edge (p, i), +1 on (p+1, i), −1 on stream edge
-                // (p, i), +1 on (p, i+1) (module docs).
-                let terms = [
-                    (self.spanwise(p, i), -1.0),
-                    (self.spanwise(p + 1, i), 1.0),
-                    (self.streamwise(p, i), -1.0),
-                    (self.streamwise(p, i + 1), 1.0),
-                ];
+                let terms = self.ring_edges(p, i);
                 for r in 0..nr {
                     let mut s = 0.0;
                     for &(e, sign) in &terms {
@@ -1585,12 +1578,7 @@ mod tests {
         let mut a = DMatrix::zeros(nc, nc);
         for p in 0..lat.m {
             for i in 0..lat.n {
-                let terms = [
-                    (lat.spanwise(p, i), -1.0),
-                    (lat.spanwise(p + 1, i), 1.0),
-                    (lat.streamwise(p, i), -1.0),
-                    (lat.streamwise(p, i + 1), 1.0),
-                ];
+                let terms = lat.ring_edges(p, i);
                 for c in 0..nc {
                     let x = lat.colloc[c];
                     let mut s = 0.0;
@@ -1613,9 +1601,6 @@ mod tests {
         a
     }
 
-    /// The vector kernel's influence matrix equals the scalar kernel's to 1e-12 of its
-    /// largest entry (the kernels' per-interaction agreement, DESIGN.md §6), and it is
-    /// bitwise the same on one thread as on the pool's (one task per edge).
     #[test]
     fn phase_span_is_the_shortest_arc_through_every_phase() {
         let d = |x: f64| x.to_radians();
@@ -1632,6 +1617,9 @@ mod tests {
         assert_eq!(deg(phase_span(&mut [d(40.0)])), (40.0, 40.0));
     }
 
+    /// The vector kernel's influence matrix equals the scalar kernel's to 1e-12 of its
+    /// largest entry (the kernels' per-interaction agreement, DESIGN.md §6), and it is
+    /// bitwise the same on one thread as on the pool's (one task per edge).
     #[test]
     fn influence_matrix_matches_the_scalar_kernel_on_any_thread_count() {
         let case = crate::fixtures::ptera_flap_case(4, 10, 30);

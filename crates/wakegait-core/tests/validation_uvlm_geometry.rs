@@ -23,7 +23,9 @@
 //! 4. **Where the wings cross** (`uvlm::wing_crossing`, uvlm.rs "Known limit"): the preset's
 //!    membrane hand wings cross the symmetry plane by 17.283 mm, the arm wings' roots by
 //!    8.2385 mm, at phase 72°–126°; the pose's own hand wings do not; the one-axis preset
-//!    does not cross. Geometry, the same on every path: pinned to 1e-6 m.
+//!    does not cross. Geometry, the same on every path: pinned to 1e-6 m. The other depths
+//!    the docs quote (the robot's armwings, the designs of README "Robot design", the ¼-chord
+//!    pitch axis) to their printed 0.1 mm.
 
 mod common;
 
@@ -179,4 +181,84 @@ fn the_three_axes_preset_crosses_its_wings_under_the_body() {
         100,
     );
     assert_eq!(wing_crossing(&one).unwrap(), None);
+}
+
+/// The crossings README ("UVLM", known limit; "Robot design") and uvlm.rs quote, each as
+/// (depth of the hand wings, of the arm wings) [mm] on the UVLM's membrane and, where quoted,
+/// whether the pose's hand wings (the lifting line's surface) cross: 40 elements, 100 steps
+/// per cycle (the phases sampled every 3.6°), to the printed digit.
+#[test]
+fn crossing_depths_quoted_in_the_docs() {
+    use wakegait_core::geometry::PitchAxis;
+    let armwing = |cp: f64, sweep_deg: f64| {
+        let mut c = uvlm_case(Morphing::ThreeAxes(presets::three_axes()), 40, 4, 100);
+        c.wing.planform = Planform::Armwing {
+            proximal_chord: cp,
+            distal_sweep: sweep_deg.to_radians(),
+        };
+        c
+    };
+    let quarter = |mut c: CaseParams| {
+        c.wing.pitch_axis = PitchAxis::ChordFraction(0.25);
+        c
+    };
+    let mm = |p: Option<wakegait_core::uvlm::CrossingPoint>| p.map(|p| p.depth * 1e3);
+    let pose_hand_crosses = |c: &CaseParams| {
+        let mut u = c.clone();
+        u.aero.model = AeroModel::Ullt;
+        wing_crossing(&u).unwrap().is_some_and(|x| x.hand.is_some())
+    };
+    let three = uvlm_case(Morphing::ThreeAxes(presets::three_axes()), 40, 4, 100);
+    let no_sweep = uvlm_case(swept(0.0), 40, 4, 100);
+    // (label, case, quoted (hand, arm) depths on the membrane [mm], pose hand wings cross)
+    let cases = [
+        (
+            "built-in robot",
+            armwing(0.1763, 10.31),
+            Some((7.1, 13.9)),
+            Some(false),
+        ),
+        (
+            "UVLM robot optimum",
+            armwing(0.1906, 22.98),
+            Some((2.4, 16.9)),
+            None,
+        ),
+        (
+            "failed evaluation",
+            armwing(0.14, 26.25),
+            Some((24.1, 6.1)),
+            None,
+        ),
+        (
+            "ULLT robot optimum",
+            armwing(0.16538, -4.56),
+            None,
+            Some(false),
+        ),
+        ("1/4-chord axis", quarter(three), Some((8.3, 0.2)), None),
+        (
+            "1/4-chord axis, no sweep",
+            quarter(no_sweep),
+            Some((13.0, 0.2)),
+            Some(true),
+        ),
+    ];
+    for (label, c, quoted, pose) in cases {
+        let x = wing_crossing(&c)
+            .unwrap()
+            .expect("every case here crosses somewhere");
+        let (hand, arm) = (mm(x.hand), mm(x.arm));
+        println!("{label}: hand {hand:?} mm, arm {arm:?} mm");
+        if let Some((h, a)) = quoted {
+            let near = |g: Option<f64>, w: f64| g.is_some_and(|g| (g - w).abs() <= 0.05);
+            assert!(
+                near(hand, h) && near(arm, a),
+                "{label}: {hand:?}, {arm:?} vs {h}, {a}"
+            );
+        }
+        if let Some(p) = pose {
+            assert_eq!(pose_hand_crosses(&c), p, "{label}: pose hand wings");
+        }
+    }
 }

@@ -170,7 +170,7 @@ pub fn case_summary(case: &Case, r: &SimulationResult, wall_time_s: f64) -> Valu
 /// `summary.json`'s `wing_crossing`: null, or where the two wings pass through each other
 /// ([`wakegait_core::uvlm::wing_crossing`]; phases in degrees as everywhere at the interface),
 /// with the deepest point of the arm and of the hand wings (null where they do not cross).
-pub fn wing_crossing_json(c: Option<&wakegait_core::uvlm::WingCrossing>) -> Value {
+fn wing_crossing_json(c: Option<&wakegait_core::uvlm::WingCrossing>) -> Value {
     let point = |p: &Option<wakegait_core::uvlm::CrossingPoint>| match p {
         None => Value::Null,
         Some(p) => json!({
@@ -200,10 +200,25 @@ fn side_name(s: wakegait_core::geometry::Side) -> &'static str {
     }
 }
 
+/// The wing crossing of `params` ([`wakegait_core::uvlm::wing_crossing`]) as the JSON entry
+/// of `summary.json` (`wing_crossing_json`) and the warning the CLI prints for case `case`
+/// (`wing_crossing_warning`): what `run`, `check` and `design` report.
+pub fn wing_crossing_report(
+    case: &str,
+    params: &wakegait_core::simulation::CaseParams,
+) -> Result<(Value, Option<String>), wakegait_core::simulation::SimError> {
+    let c = wakegait_core::uvlm::wing_crossing(params)?;
+    let uvlm = matches!(params.aero.model, wakegait_core::aero::AeroModel::Uvlm(_));
+    Ok((
+        wing_crossing_json(c.as_ref()),
+        wing_crossing_warning(case, c.as_ref(), uvlm),
+    ))
+}
+
 /// The warning the CLI prints for a crossing: where the hand wings cross (a collision), and
-/// under the UVLM for any crossing (its lattice sees it); `None` otherwise (the arm wings'
-/// roots overlapping inside the body change nothing for the lifting line).
-pub fn wing_crossing_warning(
+/// under the UVLM (`uvlm`) for any crossing (its lattice sees it); `None` otherwise (the arm
+/// wings' roots overlapping inside the body change nothing for the lifting line).
+fn wing_crossing_warning(
     case: &str,
     c: Option<&wakegait_core::uvlm::WingCrossing>,
     uvlm: bool,

@@ -53,7 +53,7 @@ use wakegait_io::atomic::{append_line_durable, write_atomic};
 use wakegait_io::config::{self, Case};
 use wakegait_io::design_config;
 use wakegait_io::evaluations::{ParsedLog, log_header, log_text, record_line};
-use wakegait_io::results::{wake_points_csv, wing_crossing_json, wing_crossing_warning};
+use wakegait_io::results::{wake_points_csv, wing_crossing_report};
 
 use crate::Failure;
 
@@ -217,14 +217,10 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
         report::rms_map(&figures, case, &cfg.space, &result.records, &best)?;
     }
     // Where the best design's wings cross (uvlm::wing_crossing; design.json and a warning).
-    let crossing = wakegait_core::uvlm::wing_crossing(&best_params)
-        .map_err(Failure::simulation("best design"))?;
-    let uvlm = matches!(
-        best_params.aero.model,
-        wakegait_core::aero::AeroModel::Uvlm(_)
-    );
-    let label = format!("{} (best design)", case.name);
-    if let Some(w) = wing_crossing_warning(&label, crossing.as_ref(), uvlm) {
+    let (crossing, warning) =
+        wing_crossing_report(&format!("{} (best design)", case.name), &best_params)
+            .map_err(Failure::simulation("best design"))?;
+    if let Some(w) = warning {
         eprintln!("{w}");
     }
     let mut summary = report::design_json(
@@ -237,7 +233,7 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
         bat.as_ref(),
         [started.elapsed().as_secs_f64(), search_time, target_time],
     );
-    summary["best_wing_crossing"] = wing_crossing_json(crossing.as_ref());
+    summary["best_wing_crossing"] = crossing;
     write_json(&out.join("design.json"), &summary)?;
     let best_text = names
         .iter()
