@@ -1,5 +1,5 @@
-//! Do stretched filaments leave gaps in the vorticity field? (issue 10, item 5; README "Free
-//! wake").
+//! Do stretched filaments leave gaps in the vorticity field? (issue 10, item 5; docs/free-wake.md,
+//! "Stretched filaments").
 //!
 //! A Gaussian filament's vorticity is the line integral of a Gaussian of width σ along its
 //! segment, so collinear neighbours sum exactly to the tube of their union at any length ℓ;

@@ -1,12 +1,12 @@
-//! Time-step convergence of the free wake (issue 10, README "Free wake"): the built-in
+//! Time-step convergence of the free wake (issue 10, docs/free-wake.md): the built-in
 //! `three-axes-rectangular` case, fully free (no frozen rows), 2 cycles, defaults otherwise,
 //! run at its wake time step Δt_w and at Δt_w/2. Rows of W (the last cycle) are matched by
 //! shedding step; the table gives the median and the 95th percentile of the distance over all
 //! of W and by age. With a rolled-up wake (the default, issue 18 item 5) it also prints, per
 //! cycle of age (0 = W), the distances of the vortex nodes (rows by shedding step, nodes by
 //! kind in span order, `rollup::matched_nodes`), the largest change of a node's circulation
-//! and the change of the rows' linear impulse (`rollup::rows_impulse`). README "Free wake",
-//! round 6: `-- --cycles 3 'rollup = true'` and the physical variant
+//! and the change of the rows' linear impulse (`rollup::rows_impulse`). docs/free-wake.md,
+//! "Round 6": `-- --cycles 3 'rollup = true'` and the physical variant
 //! `'core_growth = "bhagwat-leishman";strain_correction = true'`.
 //!
 //! ```sh
@@ -15,7 +15,7 @@
 //!     'integrator = "adams-bashforth2"' 'core_growth_delta = 1.0'                   # variants
 //! ```
 //!
-//! Round 7 (README "Free wake", "Physical viscosity"): `--by-age` adds, per node kind, the
+//! Round 7 (docs/free-wake.md, "Round 7"): `--by-age` adds, per node kind, the
 //! node distances by age in bins of T/8 (where the two runs part) and the length over core
 //! radius of the rolled-up segments; every rolled-up run also prints, per cycle of age, the
 //! vortices of `rollup::matched_vortices` (nodes of one kind, side and sign over consecutive

@@ -1,5 +1,5 @@
 //! [`Failure`]: every error of the command's pipelines, typed, with its exit code (DESIGN.md
-//! §11; README "Exit codes"): **2** for input the user can fix (case files, `[design]`
+//! §11; README "CLI", exit codes): **2** for input the user can fix (case files, `[design]`
 //! sections, targets, a `--resume` log: nothing is written), **1** for a failure while running
 //! (I/O with the path, a figure, a simulation's numerical failure, an infeasible best design, no
 //! feasible design at all). The message (`Display`) is what `wakegait` prints after `error: `;

@@ -49,7 +49,8 @@ pub const ISO_LEVELS: [(f64, [u8; 3], &str); 4] = [
 pub const VTK_ZERO_OMEGA: f64 = 1.0;
 
 /// Point budget of the figures' vorticity grid per snapshot: the cost bound of
-/// [`GridResolution::Resolving`] (README, "Iso-surfaces behind the robot": its cost and output size).
+/// [`GridResolution::Resolving`] (docs/paper-comparison.md, "Iso-surfaces behind the robot": its
+/// cost and output size).
 pub const GRID_POINTS: usize = 400_000;
 
 /// Point budget of the grid of each half-stroke's volumes ([`wakegait_core::metrics::half_stroke_volumes`]).

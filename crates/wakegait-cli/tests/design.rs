@@ -581,9 +581,10 @@ fn the_bat_reference_example_is_the_builtin_target() {
     );
 }
 
-/// The physical-wake design files (issue 18 item 7, README "Robot design") parse, carry a
-/// `[design]` table, and run on the physical wake: Bhagwat–Leishman cores with the strain
-/// correction, roll-up and every row free, in the design and in the twin's truth alike.
+/// The physical-wake design files (issue 18 item 7, docs/design.md, "On the physical wake")
+/// parse, carry a `[design]` table, and run on the physical wake: Bhagwat–Leishman cores with
+/// the strain correction, roll-up and every row free, in the design and in the twin's truth
+/// alike.
 #[test]
 fn the_physical_wake_design_examples_use_the_physical_wake() {
     use wakegait_core::wake::CoreGrowthLaw;

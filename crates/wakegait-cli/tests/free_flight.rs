@@ -278,9 +278,10 @@ fn governor_keeps_the_constraints_and_the_fixed_primer_does_not() {
 
 #[test]
 fn monte_carlo_small_seeded_set_has_no_violation() {
-    // Issue 21 item 2 in small (the 200-start set is in README): 8 seeded starts around the
-    // trim (pitch ±10°, speed ±20 %, pitch rate ±50°/s, sink ±0.5 m/s), 4 cycles each. Every
-    // governed run keeps both bands or was reported infeasible before leaving them.
+    // Issue 21 item 2 in small (the 200-start set is in docs/free-flight.md, "Over many starts"): 8
+    // seeded starts around the trim (pitch ±10°, speed ±20 %, pitch rate ±50°/s, sink ±0.5 m/s), 4
+    // cycles each. Every governed run keeps both bands or was reported infeasible before leaving
+    // them.
     use wakegait_cli::monte_carlo::{Outcome, Spread, monte_carlo};
     let toml = example("free-flight.toml").replace("cycles = 10", "cycles = 4");
     let case = &wakegait_io::config::parse_cases(&toml).unwrap()[0];

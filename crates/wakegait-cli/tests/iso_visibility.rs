@@ -10,13 +10,14 @@
 //! 3. the grid spacing is σ/2 of the drawn median core, or the point budget set it.
 //!
 //! Not asserted, because it fails on the wake itself and no grid fixes it: the fragment share
-//! ≤ 2 % (README, "Iso-surfaces behind the robot": 0.23–0.81 on `examples/physical-wake.toml`
-//! in round 7; h = 8 → 4 mm lowers it by a fifth to a quarter, 4 → 2.5 mm not at all, and the
-//! T/50 and T/100 wakes overlap by ≤ 0.07 beyond half a cycle behind the wing). The heavier
-//! checks are `cargo run --release -p wakegait-cli --example iso_resolution` (the physical
-//! wake at several spacings) and `--example iso_chaos` (the T/50 and T/100 fields on one grid).
-//! The default run (δ = 500) is not checked here: its ±100 surfaces reach ≤ 0.02 U T behind the
-//! wing (its cores diffuse below 100 1/s within ≈ T/30), so item 6 fails there by construction.
+//! ≤ 2 % (docs/paper-comparison.md, "Iso-surfaces behind the robot": 0.23–0.81 on
+//! `examples/physical-wake.toml` in round 7; h = 8 → 4 mm lowers it by a fifth to a quarter, 4 →
+//! 2.5 mm not at all, and the T/50 and T/100 wakes overlap by ≤ 0.07 beyond half a cycle behind the
+//! wing). The heavier checks are `cargo run --release -p wakegait-cli --example iso_resolution`
+//! (the physical wake at several spacings) and `--example iso_chaos` (the T/50 and T/100 fields on
+//! one grid). The default run (δ = 500) is not checked here: its ±100 surfaces reach ≤ 0.02 U T
+//! behind the wing (its cores diffuse below 100 1/s within ≈ T/30), so item 6 fails there by
+//! construction.
 
 use wakegait_cli::post::{GRID_POINTS, ISO_LEVELS, behind_wing, figure_phases, iso_surfaces};
 use wakegait_core::simulation::simulate;

@@ -150,9 +150,10 @@ pub enum AeroModel {
     Uvlm(UvlmParams),
 }
 
-/// The airspeed guard as a fraction of the flight speed, U_i ≥ 0.05 U (README "Model choices"):
-/// a section moving edgewise at zero chordwise airspeed would divide by U_i in the lag states'
-/// input w_eff/U_i. The one place the rule is written (case files and the core alike).
+/// The airspeed guard as a fraction of the flight speed, U_i ≥ 0.05 U (docs/model-choices.md,
+/// "Airspeed guard"): a section moving edgewise at zero chordwise airspeed would divide by U_i in
+/// the lag states' input w_eff/U_i. The one place the rule is written (case files and the core
+/// alike).
 pub const MIN_AIRSPEED_FRACTION: f64 = 0.05;
 
 impl AeroParams {

@@ -30,7 +30,7 @@
 //! **Ring circulation.** By default ([`RingCirculation::MidInterval`]) the ring between the rows
 //! shed at t_(k−1) and t_k carries ½(Γ(t_(k−1)) + Γ(t_k)), so each spanwise edge holds the
 //! vorticity shed around the time its row was shed (second order in Δt_w; measured: the wake's
-//! difference under halving of Δt_w falls 2–3×, README "Free wake").
+//! difference under halving of Δt_w falls 2–3×, docs/free-wake.md, "Convergence").
 //! Rows older than `max_age` can be frozen (still induce, stop moving) or dropped.
 //!
 //! **Wake time step.** The wake does not feed back into the loads, so its time resolution is
@@ -53,7 +53,7 @@
 //!
 //! **Precision.** With [`Precision::F32`] the direct sums of the free wake run in single
 //! precision (positions and the time integration stay f64): relative velocity errors ≈ 1e-6,
-//! far below the wake's time-discretization error (README, "Free wake (measured)").
+//! far below the wake's time-discretization error (docs/free-wake.md, "Convergence").
 //!
 //! **Mirror symmetry.** With [`Symmetry::Auto`] and a gait that drives both wings the same way
 //! (the body moves only in its plane of symmetry x–z), the flow is mirror-symmetric about y = 0:
@@ -161,7 +161,7 @@ pub enum CoreGrowthLaw {
 /// measured law ([`CoreGrowthLaw::BhagwatLeishman`]) is an option, not the default: with it
 /// the rolled-up wake ([`rollup`]) of the paper case does not converge under halving of the
 /// wake time step (nodes of the last cycle 20/113 mm median/p95, impulse 55 %), where at
-/// δ = 500 it does (0.49/2.6 mm, 1.9 %; README, "Free wake", round 6).
+/// δ = 500 it does (0.49/2.6 mm, 1.9 %; docs/free-wake.md, "Round 6").
 impl Default for CoreGrowthLaw {
     fn default() -> Self {
         Self::Constant {
@@ -285,7 +285,7 @@ pub enum FarWake {
 }
 
 /// Default bound on Ω·Δt_w of the rows whose velocity [`FarWake::Extrapolated`] extrapolates
-/// (README, "Free wake": its effect on W is measured there).
+/// (docs/free-wake.md, "Extrapolated far wake": its effect on W is measured there).
 pub const DEFAULT_FAR_WAKE_OMEGA_DT: f64 = 0.1;
 
 impl Default for FarWake {
@@ -320,7 +320,8 @@ impl WakeIntegrator {
 }
 
 /// Default number of wake rows per gait cycle, i.e. the default wake time step
-/// Δt_w ≈ T/50 (see [`default_shed_interval`] and README, "Free wake").
+/// Δt_w ≈ T/50 (see [`default_shed_interval`] and docs/free-wake.md,
+/// "Defaults of the free wake").
 pub const DEFAULT_WAKE_ROWS_PER_CYCLE: usize = 50;
 
 /// Default wake time step in aero steps for `steps_per_cycle` steps per cycle: the largest
@@ -337,7 +338,7 @@ pub fn default_shed_interval(steps_per_cycle: usize) -> usize {
 
 /// Default age limit of a case file's free wake in gait cycles: none, every row moves. A case
 /// file's free wake rolls up by default ([`rollup::DEFAULT_ROLLUP`]), so the old wake is a few
-/// filaments per row and moving it costs little (README "Free wake", round 6; earlier
+/// filaments per row and moving it costs little (docs/free-wake.md, "Round 6"; earlier
 /// releases froze rows older than one cycle). Case files turn a limit into
 /// [`WakeParams::age_limit`] (steps); the core's [`WakeParams::default`] has no limit.
 pub const DEFAULT_FREEZE_AFTER_CYCLES: Option<f64> = None;

@@ -40,7 +40,7 @@
 //! path: local error O(Δt_w³), global O(Δt_w²) with a constant ∝ Ω_S² of the slow part. For
 //! a rotation at Ω_S Δt_w ≤ ε its growth per step is of the order of AB2's,
 //! |ξ| ≈ 1 + (Ω_S Δt_w)⁴/4 ≤ 1 + 2.6e-5 at ε = 0.1 (not derived for the combined scheme; the
-//! measured W differences in README, "Free wake", are the check). A point without a previous sample (a new row, or a step after the set of old rows
+//! measured W differences in docs/free-wake.md, "Extrapolated far wake", are the check). A point without a previous sample (a new row, or a step after the set of old rows
 //! changed otherwise, e.g. rows dropped or Γ_max grown) takes u_S(t0) constant over that step.
 //! Cost: one full sum plus R − 1 cheap stage sums per step instead of four full ones. With
 //! [`FarWake::EveryStage`], or without core growth, every stage sums everything.

@@ -244,7 +244,7 @@ fn node_circulations_converge_under_halving_of_the_wake_time_step() {
     // kinds agree row by row and Γ_m agrees to the mid-interval rings' O(Δt_w²): the 1 %
     // at the default T/50 against T/100 (measured 2026-12-22: 0.8 % of the largest at 20
     // elements; 0.2 % at T/100 against T/200: second order; 1.2 % at T/40 against T/80). Node *positions* do not converge at physical viscosity
-    // (README "Free wake", round 6): not pinned here.
+    // (docs/free-wake.md, "Round 6"): not pinned here.
     use wakegait_core::wake::rollup::matched_nodes;
     let a = simulate(&physical(2), &mut |_| {}).unwrap();
     let b = simulate(&physical(1), &mut |_| {}).unwrap();
@@ -266,7 +266,7 @@ fn node_circulations_converge_under_halving_of_the_wake_time_step() {
 #[test]
 fn vortices_group_the_nodes_of_one_kind_side_and_sign_over_consecutive_rows() {
     // `matched_vortices` (the circulation-weighted vortex centroids of the convergence study,
-    // README "Free wake", round 7): every non-centre node with Γ_m ≠ 0 of the rolled-up rows
+    // docs/free-wake.md, "Round 7"): every non-centre node with Γ_m ≠ 0 of the rolled-up rows
     // belongs to exactly one vortex; each vortex is of one sign; the tip vortex changes sign
     // over the stroke, so each side has tip vortices of both signs; a wake matched with
     // itself has identical centroids and circulations.

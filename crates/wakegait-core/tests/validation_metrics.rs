@@ -11,7 +11,8 @@
 //!    volume on a grid of ≤ 2·10⁵ points whose nodes need not be symmetric; measured ~0.3 %
 //!    on the default run).
 //! 3. With the default core growth (δ = 500) the vorticity has diffused: every volume is
-//!    smaller than the as-shed one (the reason README gives for reading the as-shed numbers).
+//!    smaller than the as-shed one (the reason docs/paper-comparison.md, "Volumes",
+//!    gives for reading the as-shed numbers).
 //! 4. [`cycle_loads`] of a steady rigid elliptic wing (AR 8, α = 3°, no wake, settled for 600
 //!    semichords as in `validation_aero.rs`): C_L = 2π sin α/(1 + 2/AR) within 1e-4 relative
 //!    and C_T = −C_Di = −C_L²/(π AR) within 2e-3 relative (the tolerances of the lifting-line

@@ -24,8 +24,8 @@
 //!    membrane hand wings cross the symmetry plane by 17.283 mm, the arm wings' roots by
 //!    8.2385 mm, at phase 72°–126°; the pose's own hand wings do not; the one-axis preset
 //!    does not cross. Geometry, the same on every path: pinned to 1e-6 m. The other depths
-//!    the docs quote (the robot's armwings, the designs of README "Robot design", the ¼-chord
-//!    pitch axis) to their printed 0.1 mm.
+//!    the docs quote (the robot's armwings, the designs of docs/design.md, "With the UVLM",
+//!    the ¼-chord pitch axis) to their printed 0.1 mm.
 
 mod common;
 
@@ -183,7 +183,8 @@ fn the_three_axes_preset_crosses_its_wings_under_the_body() {
     assert_eq!(wing_crossing(&one).unwrap(), None);
 }
 
-/// The crossings README ("UVLM", known limit; "Robot design") and uvlm.rs quote, each as
+/// The crossings README ("UVLM"), docs/uvlm.md ("Known limit"), docs/design.md ("With the UVLM"),
+/// docs/paper-comparison.md ("Under both models") and uvlm.rs quote, each as
 /// (depth of the hand wings, of the arm wings) [mm] on the UVLM's membrane and, where quoted,
 /// whether the pose's hand wings (the lifting line's surface) cross: 40 elements, 100 steps
 /// per cycle (the phases sampled every 3.6°), to the printed digit.

@@ -21,7 +21,7 @@
 //! time step; `last_cycle_means_converge_under_refinement`, the ignored
 //! `ptera_convergence_table`) and the differences of method as experiments (the ignored
 //! `differences_of_method`: the Vatistas n = 2 core instead of Scully's, the singular bound
-//! kernel, the growth without its Γ term); README "UVLM" has the tables.
+//! kernel, the growth without its Γ term); README "UVLM" and docs/uvlm.md have the tables.
 
 use std::path::PathBuf;
 
@@ -181,7 +181,8 @@ fn last_cycle_means_converge_under_refinement() {
     assert!(dc_t.abs() < dt_t.abs());
 }
 
-/// The refinement table of README ("Closed forms"): panels and time step.
+/// The refinement table of docs/uvlm.md ("Convergence on PteraSoftware's case"): panels and
+/// time step.
 #[test]
 #[ignore = "≈ 3 min in release: cargo test --release -p wakegait-core --test validation_uvlm_ptera -- --ignored --nocapture ptera_convergence_table"]
 fn ptera_convergence_table() {
@@ -250,7 +251,8 @@ fn ptera_convergence_table() {
 /// another and measures how far the last-cycle means move. (1) The core form: Vatistas n = 2
 /// instead of Scully at the same r_c0 and growth, on the bound and wake rings (the earlier
 /// fixture), and on the bound rings only. (2) The singular bound kernel (Scully wake kept).
-/// (3) The Γ-independent growth δν' = λν (a₁ = 0). Measured values: README "UVLM".
+/// (3) The Γ-independent growth δν' = λν (a₁ = 0). Measured values: docs/uvlm.md,
+/// "Differences of method".
 #[test]
 #[ignore = "experiment (≈ 5 s in release): cargo test --release -p wakegait-core --test validation_uvlm_ptera -- --ignored --nocapture differences_of_method"]
 fn differences_of_method() {

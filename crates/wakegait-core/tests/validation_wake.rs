@@ -315,7 +315,7 @@ fn mirror_symmetry_gives_the_full_evaluation_and_a_mirrored_wake() {
     // symmetric only up to round-off, and the free lattice wake amplifies that asymmetry
     // (measured max |y_j + y_{n−j}| of the full run: 2e-16 m after 8 steps, 3e-14 after 16,
     // 4e-12 after 24, 7e-10 after 32, 4e-4 after 48 — the grid-scale instability of the
-    // vortex sheet, README "Free wake (measured)"), so the comparison is made after 16 steps with
+    // vortex sheet, docs/free-wake.md), so the comparison is made after 16 steps with
     // a tolerance of 1e-12 m (40× the measured asymmetry).
     let mut c = armwing_case(12, 24, 2);
     c.solver.steps = 16;
@@ -407,7 +407,7 @@ fn free_wake_converges_with_the_wake_time_step() {
     // 4Δt 17 mm (ratio 3: first order, set by the Euler first step of each new point).
     // Asserted: the error falls by at least 2 per halving and stays below 8 mm (r_c/5). With
     // the 0.01 m core of DESIGN.md and no core growth the same comparison does not settle
-    // (README, "Free wake (measured)").
+    // (docs/free-wake.md, "Convergence").
     let case = |k: usize| {
         let mut c = armwing_case(20, 80, 1);
         c.wake.mode = WakeMode::Free;

@@ -9,9 +9,9 @@
 //! write and read back bit-identical and that a search replays without a panic.
 //!
 //! Count: `WAKEGAIT_FUZZ_INPUTS` inputs per target (default 10 000, what CI runs; the long run
-//! reported in the README used 1 000 000: `WAKEGAIT_FUZZ_INPUTS=1000000 cargo test --release
-//! -p wakegait-io --test fuzz_inputs -- --nocapture`). Seeded, so a failure repeats; the
-//! failing input is printed.
+//! reported in docs/validation.md ("Inputs fuzzed") used 1 000 000: `WAKEGAIT_FUZZ_INPUTS=1000000
+//! cargo test --release -p wakegait-io --test fuzz_inputs -- --nocapture`). Seeded, so a failure
+//! repeats; the failing input is printed.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;

@@ -42,7 +42,8 @@ fn paper_case_vortex_strength_ordering() {
         "upstroke: {one_up} > {rect_up} > {robot_up}"
     );
     // The seed also reports the robot's downstroke vortices larger than the rectangular
-    // three-axes wing's. The model disagrees (README, "Paper comparison"): the designed armwing
+    // three-axes wing's. The model disagrees (docs/paper-comparison.md, "Why the peak metric
+    // disagrees on the downstroke"): the designed armwing
     // (c_p = 0.1763 m > c̄, tip chord 0.0976 m) carries less chord where the wing moves
     // fastest, and the linear model's Γ = ½ U c C_L follows the chord, so its downstroke peak
     // is 4.5 % lower. Pinned at today's values on Aerobat's wing pose with half-strokes by the

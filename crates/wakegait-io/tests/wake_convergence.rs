@@ -1,8 +1,8 @@
-//! Time-step convergence of the free wake (issue 10; README "Free wake").
+//! Time-step convergence of the free wake (issue 10; docs/free-wake.md, "Convergence").
 //!
 //! These tests pin the **lattice** model of issue 10 (constant δ = 500, no roll-up), kept as
 //! an option since issue 18 made the roll-up the default (the core growth default is still
-//! δ = 500: the Bhagwat–Leishman law does not converge, README "Free wake").
+//! δ = 500: the Bhagwat–Leishman law does not converge, docs/free-wake.md, "Round 7").
 //!
 //! Case: the built-in `three-axes-rectangular` case (rectangular wing, 0.34 m span, 0.15 m
 //! chord, U = 1 m/s, f = 2 Hz), fully free (no frozen rows), 2 cycles, every other `[wake]`
@@ -18,7 +18,8 @@
 //!   Tolerances 0.8 mm and 6 mm: the classical ring circulation (`at-shedding`, first order)
 //!   gives 1.54 / 7.3 mm and OLAF's default growth δ = 100 gives 1.8 / 103 mm, so either
 //!   regression fails here. Adams–Bashforth 2 instead of RK4 gives 0.33 / 3.4 mm (it passes:
-//!   at this resolution the time integrator is not what limits the convergence, see README).
+//!   at this resolution the time integrator is not what limits the convergence, see
+//!   docs/free-wake.md, "Convergence").
 //!   The growth law itself is pinned exactly in `wakegait-core/tests/core_growth.rs`.
 
 use wakegait_core::simulation::simulate;

@@ -1,4 +1,4 @@
-"""Python `wakegait.run` against the CLI on the same cases (README, "Python").
+"""Python `wakegait.run` against the CLI on the same cases (docs/performance.md, "Python against the CLI").
 
     python crates/wakegait-py/benches/run_vs_cli.py target/release/wakegait [repeats]
 

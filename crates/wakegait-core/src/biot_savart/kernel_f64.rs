@@ -228,7 +228,8 @@ impl<const N: usize> Body<f64, N> for F64 {
 /// division and no third square root). The denominator is floored at tiny, which
 /// changes a value only where x q1 q2 < 10⁻³⁰⁰, i.e. |r1×r2| ≲ 10⁻¹⁵⁰ m² (the interaction is
 /// 0 there to the last bit of any result). The singular model keeps [`F64`]'s form (its on-line
-/// threshold and 1/|r1×r2|² have no such floor). Measured on the AVX2 Zen 3: see README.
+/// threshold and 1/|r1×r2|² have no such floor). Measured on the AVX2 Zen 3: see
+/// docs/performance.md, "AVX2 on an AVX2-only CPU (Zen 3)".
 pub(crate) struct F64OneDiv;
 
 impl<const N: usize> Body<f64, N> for F64OneDiv {

@@ -140,7 +140,7 @@
 //! tests/treecode.rs and tests/treecode_grid.rs).
 //!
 //! Measured on the wake-sheet grid of `examples/field_treecode.rs` (100 075 segments, 10⁶
-//! targets, r_c = 1 cm, tol 1e-4): see README "Treecode (measured)". Profile of that case
+//! targets, r_c = 1 cm, tol 1e-4): see docs/treecode.md. Profile of that case
 //! (perf, 50 098 segments × 493 039 targets) with the f64 near field and the unfactorized
 //! M2L: M2L 34 %, near field (f64 direct kernel) 25 %, point evaluations 12 %, traversal and
 //! acceptance tests 20 %. With the f32 near field, the moment gather of the M2L by 8 × 8

@@ -56,7 +56,7 @@ use crate::kinematics::V3;
 pub const DEFAULT_ROLLUP_AGE_CYCLES: f64 = 0.25;
 
 /// Whether a case file's free wake (with a vortex core) rolls up by default: yes. Measured
-/// (README "Free wake", round 6): at the default constant δ the rolled-up wake converges under
+/// (docs/free-wake.md, "Round 6"): at the default constant δ the rolled-up wake converges under
 /// halving of Δt_w (nodes of W 0.49/2.6 mm median/p95, Γ 0.8 %, impulse 1.9 % at 40
 /// elements) and costs less than the fully free lattice; at the physical δ
 /// ([`super::CoreGrowth::bhagwat_leishman`]) it does not converge (nodes 20/113 mm).

@@ -351,7 +351,7 @@ fn validate(ctx: &str, raw: &RawCase) -> Result<Case, ConfigError> {
     )?;
     let mode = wake.mode;
     // The UVLM's hand-wing membrane takes |sweep| <= 60 deg (the rule is
-    // wakegait_core::uvlm::check_gait's, README "UVLM").
+    // wakegait_core::uvlm::check_gait's, docs/uvlm.md, "Morphing wings").
     if matches!(model, AeroModel::Uvlm(_)) {
         wakegait_core::uvlm::check_gait(&gait).map_err(|e| {
             ConfigError::invalid(
