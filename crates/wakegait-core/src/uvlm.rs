@@ -124,7 +124,7 @@
 //! (Adams–Bashforth 2; a Runge–Kutta integrator with the wing's lattice at the stage times and
 //! its circulation held at G(t_s), the old rows extrapolated as the lifting line's far wake).
 //! With `wake.shed_interval` = k > 1 the rows shed between multiples of k are merged into
-//! their neighbours once a newer row exists, the wake moves at the multiples of k over the
+//! their neighbours once k newer rows exist, the wake moves at the multiples of k over the
 //! wake step Δt_w = kΔt (the lifting line's, [`crate::wake_step`]; forward Euler moves every
 //! aero step), and rows older than τ_c roll up into filaments
 //! ([`crate::wake::rollup`]), so the UVLM's wake has the lifting line's rows and far wake
@@ -1414,8 +1414,8 @@ pub fn simulate(
 /// (DESIGN.md §9): the columns at the blade-element edges (a morphing wing's wrist columns
 /// dropped), each element's ring circulation the width-weighted sum of its panels' (as the
 /// per-element Γ of the records), and only the rows shed at multiples of
-/// `wake.shed_interval` (the rows the lifting line sheds; every row kept by
-/// [`simulate`] but the newest is one of them). `wake` is the [`SimulationResult::final_wake`]
+/// `wake.shed_interval` (the rows the lifting line sheds; the others, among the k newest
+/// rows kept by [`simulate`], are merged as the wake merges older ones). `wake` is the [`SimulationResult::final_wake`]
 /// of [`simulate`] on `case`.
 pub fn element_wake(case: &CaseParams, wake: &Wake) -> Result<Wake, SimError> {
     let (_, cols) = case_kinematics(case)?;
@@ -1439,6 +1439,21 @@ pub fn element_wake(case: &CaseParams, wake: &Wake) -> Result<Wake, SimError> {
             .map_or(0, |q| q.0 + 1),
     );
     let k = case.wake.shed_interval.max(1);
+    // The k newest rings are one aero step long (module `wake_motion`, "Why k rows deep"):
+    // merged here as the wake does once they are older, so every ring spans the lifting
+    // line's wake step.
+    let mut merged;
+    let wake = if k > 1 && wake.rows() >= 3 {
+        merged = wake.clone();
+        for r in (merged.nodes.len().max(1)..merged.rows() - 1).rev() {
+            if !merged.shed_step[r].is_multiple_of(k) {
+                wake_motion::merge_row(&mut merged, r);
+            }
+        }
+        &merged
+    } else {
+        wake
+    };
     let mut out = Wake::new(edge_cols.len());
     out.ring_circulation = wake.ring_circulation;
     for r in (0..wake.rows()).filter(|&r| wake.shed_step[r].is_multiple_of(k)) {

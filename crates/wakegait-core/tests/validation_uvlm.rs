@@ -162,19 +162,19 @@ fn split_wrist_with_coincident_columns_is_the_rigid_lattice() {
     }
 }
 
-/// The free wake's time step (uvlm.rs, "Wake time step"): the wake moves every k aero steps
-/// over Δt_w = kΔt (RK4, far wake extrapolated), its rows thinned to every k-th. A flapping
-/// wing (25° flap, 2 Hz, U = 1 m/s, 12 elements × 2 panels, 48 steps per cycle, 1.5
-/// cycles): the mean force of the last half cycle must converge as Δt_w shrinks, the
-/// difference to k = 1 shrinking from k = 4 to k = 2 (first order in Δt_w, ∝ k − 1: the rows'
-/// merging, the circulation held over the wake step, intermediate steps seeing the wake moved
-/// ahead). Measured: |ΔF| = 4.87·10⁻⁴ N (k = 2), 1.73·10⁻³ N (k = 4), ratio 3.6 (3 for
-/// exact first order); moving every aero step with thinned rows gave 4.66·10⁻⁴ and 1.64·10⁻³
-/// N (the thinning dominates). Mean lift 0.0304 N: k = 2 is 1.6 % off at Δt_w = T/24. The
-/// assertion takes the ratio ≥ 2 (first order with margin; it would be ~1 if a wake step
-/// error did not shrink).
+/// The free wake's time step (module `uvlm::wake_motion`, "Wake time step"): the wake moves
+/// every k aero steps over Δt_w = kΔt (RK4, far wake extrapolated), its rows older than k
+/// steps thinned to every k-th. A flapping wing (25° flap, 2 Hz, U = 1 m/s, 12 elements × 2
+/// panels, 48 steps per cycle, 1.5 cycles): the mean force of the last half cycle at k = 2
+/// and 4 against k = 1. Measured: |ΔF| = 9.87·10⁻⁵ N (k = 2) and 9.32·10⁻⁵ N (k = 4), 0.32 %
+/// and 0.31 % of the mean force (0.0304 N); k = 3, 6, 8 gave 1.04·10⁻⁴, 3.6·10⁻⁵, 4.3·10⁻⁵ N,
+/// so no first-order trend in k is left above this level. When the second-newest row was
+/// merged at once (rounds 6–7) the differences were 4.87·10⁻⁴ and 1.73·10⁻³ N (1.6 % and 5.7 %),
+/// first order in k − 1: the thinning of the ring at the trailing edge dominated ("Why k rows
+/// deep"). Asserted: ≤ 0.5 % of the mean force at k = 2 and 4 (the old rule fails by 3× and
+/// 11×).
 #[test]
-fn free_wake_converges_with_the_wake_step() {
+fn free_wake_step_keeps_the_mean_force() {
     let mut case = steady_case(0.34, 2, 12);
     case.gait = GaitParams::symmetric(
         2.0,
@@ -197,10 +197,72 @@ fn free_wake_converges_with_the_wake_step() {
             .sum::<wakegait_core::kinematics::V3>()
             / last.len() as f64
     };
-    let (f1, f2, f4) = (mean(1), mean(2), mean(4));
-    let (d2, d4) = ((f2 - f1).norm(), (f4 - f1).norm());
-    assert!(d2 > 0.0 && d4 >= 2.0 * d2, "d2 {d2:e} d4 {d4:e}");
-    assert!(d2 < 0.03 * f1.norm(), "d2 {d2:e} of {:e}", f1.norm());
+    let f1 = mean(1);
+    for k in [2, 4] {
+        let d = (mean(k) - f1).norm();
+        assert!(d > 0.0, "k = {k} gave k = 1's force bit for bit");
+        assert!(
+            d <= 5e-3 * f1.norm(),
+            "k = {k}: {d:e} N of {:e} N",
+            f1.norm()
+        );
+    }
+}
+
+/// The thinned wake does not ripple the loads (module `uvlm::wake_motion`, "Why k rows
+/// deep"): a flapping wing (25° flap, 2 Hz, U = 1 m/s, 12 elements × 2 panels, 48 steps per
+/// cycle, prescribed wake, so only the thinning differs), its force over the second cycle at
+/// k = 2 against k = 1. The ripple is the median of the step-to-step second difference
+/// |F_(s+1) − 2F_s + F_(s−1)|, which is O(Δt²) for a smooth load. Merging the second-newest
+/// row as soon as a newer one existed (rounds 6–7) made the ring next to the trailing edge
+/// alternate between one and two steps long: measured here, ripple 1.94e-2 N at k = 2 against
+/// 5.16e-4 N at k = 1 (38×); merged k rows deep, 8.66e-4 N (1.7×, the merged rings further
+/// back still change length), the series within 0.86 % of k = 1's peak force (65 mN).
+/// Asserted: ripple ≤ 3× k = 1's (the old rule fails by 13×), series within 3 % of the peak.
+#[test]
+fn thinned_wake_does_not_ripple_the_loads() {
+    let mut case = steady_case(0.34, 2, 12);
+    case.gait = GaitParams::symmetric(
+        2.0,
+        0.0,
+        Morphing::Rigid {
+            flap: FourierSeries::sine(25f64.to_radians()),
+            pitch: FourierSeries::constant(0.0),
+        },
+    );
+    case.wake.mode = WakeMode::Prescribed;
+    case.solver.time_step = 1.0 / 96.0;
+    case.solver.steps = 96;
+    let run = |k: usize| {
+        let mut c = case.clone();
+        c.wake.shed_interval = k;
+        simulate(&c, &mut |_| {}).unwrap().records[48..]
+            .iter()
+            .map(|x| x.force)
+            .collect::<Vec<_>>()
+    };
+    let ripple = |f: &[wakegait_core::kinematics::V3]| {
+        let mut d: Vec<f64> = f
+            .windows(3)
+            .map(|w| (w[2] - 2.0 * w[1] + w[0]).norm())
+            .collect();
+        d.sort_by(f64::total_cmp);
+        d[d.len() / 2]
+    };
+    let (f1, f2) = (run(1), run(2));
+    let (r1, r2) = (ripple(&f1), ripple(&f2));
+    eprintln!("ripple k=1 {r1:e} k=2 {r2:e} ratio {}", r2 / r1);
+    assert!(r2 <= 3.0 * r1, "ripple k=2 {r2:e} against k=1 {r1:e}");
+    let peak = f1.iter().fold(0.0_f64, |m, f| m.max(f.norm()));
+    let worst = f1
+        .iter()
+        .zip(&f2)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).norm()));
+    eprintln!("worst {worst:e} peak {peak:e} ratio {}", worst / peak);
+    assert!(
+        worst <= 0.03 * peak,
+        "k=2 differs by {worst:e} N, peak {peak:e} N"
+    );
 }
 
 /// The half-lattice solve of a mirror-symmetric case (uvlm.rs "Symmetric cases") against the

@@ -220,9 +220,15 @@ fn crossing_depths_quoted_in_the_docs() {
             Some(false),
         ),
         (
-            "UVLM robot optimum",
+            "UVLM robot optimum, round 7",
             armwing(0.1906, 22.98),
             Some((2.4, 16.9)),
+            None,
+        ),
+        (
+            "UVLM robot optimum, round 8",
+            armwing(0.190332, 14.682598),
+            Some((1.6, 16.9)),
             None,
         ),
         (

@@ -13,9 +13,10 @@
 //!
 //! **Wake time step** (`wake.shed_interval` = k). The Kutta condition sheds the trailing
 //! ring's circulation every aero step, and the wake moves every step. With k > 1 the rows shed
-//! between two multiples of k are merged into their neighbours as soon as a newer row exists:
-//! row r (between rows r − 1 and r + 1) is removed and the two rings it separated become one,
-//! with the circulation weighted by their streamwise lengths at shedding,
+//! between two multiples of k are merged into their neighbours once k newer rows exist (so
+//! the k rings behind the trailing edge always span one aero step each): row r (between rows
+//! r − 1 and r + 1) is removed and the two rings it separated become one, with the
+//! circulation weighted by their streamwise lengths at shedding,
 //!
 //! ```text
 //! G' = (G_r ℓ_r + G_(r+1) ℓ_(r+1)) / (ℓ_r + ℓ_(r+1))     (ℓ the mean of a ring's two streamwise edges)
@@ -25,21 +26,32 @@
 //! Kelvin's theorem exactly (edges stay differences of ring circulations): the shed vortex
 //! G_(r+1) − G_r of row r moves to rows r ± 1 in the proportions ℓ_(r+1) : ℓ_r, an O(Δt_w)
 //! displacement like the lifting line's wake rows at Δt_w = kΔt. So the wake keeps a row every
-//! k steps (the rows the lifting line sheds), plus the newest ring, one step long, that
-//! carries the Kutta condition. k = 1 is the classical lattice (PteraSoftware's).
+//! k steps (the rows the lifting line sheds), plus the k newest rings, one step long, the
+//! newest carrying the Kutta condition. k = 1 is the classical lattice (PteraSoftware's).
+//!
+//! **Why k rows deep.** Merging the second-newest row as soon as the newest exists (rounds
+//! 6–7) made the ring next to the trailing edge alternate between one and two aero steps long;
+//! the wing felt it as a load ripple of period 2Δt: on the one-axis preset (UVLM 40 × 4, T/100,
+//! k = 2) the force's median step-to-step second difference was 4.4 mN (peak |F| 68 mN), 9×
+//! that at k = 1 (0.49 mN), with the prescribed wake as with the free one, so the thinning,
+//! not the wake's motion, made it. Merging k rows deep takes it to 0.66 mN (prescribed wake
+//! 0.59 mN; 2 and 4 rows deep at k = 4: 0.76 and 0.70 mN, 3.2 mN at one row deep), and the
+//! peak |F| to 62.5 mN (62.3 at k = 1) (`tests/validation_uvlm.rs`,
+//! `thinned_wake_does_not_ripple_the_loads`).
 //!
 //! The wake also **moves** on the wake step (the Runge–Kutta integrators and AB2; forward
 //! Euler, PteraSoftware's, moves every aero step): at an aero step s that is a multiple of k
-//! every row is one shed at a multiple of k (the others are merged), so the wake is the
-//! lifting line's at t_s; it moves in one step from t_s to t_(s+k), the wing's lattice at the
+//! every row older than k steps is one shed at a multiple of k (the others are merged), so the
+//! wake is the lifting line's at t_s but for its k newest rings; it moves in one step from t_s to t_(s+k), the wing's lattice at the
 //! stage times t_s + cΔt_w with its circulation held at G(t_s). The solves at t_(s+1) …
 //! t_(s+k−1) see the old rows already at t_(s+k) (an O(Δt_w) displacement, u_ind (k − 1)Δt,
 //! like the lifting line's rows that wait for the next wake step) and the rows shed since at
 //! the trailing edge where they were shed. Extrapolating G linearly over the step instead was
-//! tried and did not reduce the error (`tests/validation_uvlm.rs`,
-//! `free_wake_converges_with_the_wake_step`: the mean force's difference to k = 1 is 4.9·10⁻⁴
-//! N at k = 2 moving on Δt_w, 4.7·10⁻⁴ N moving every step: the thinning dominates). Cost:
-//! the wake's sums (two thirds of a paper-case run) fall by k.
+//! tried and did not reduce the error (rounds 6–7, when the thinning dominated it: the mean
+//! force's difference to k = 1 was 4.9·10⁻⁴ N at k = 2 moving on Δt_w, 4.7·10⁻⁴ N moving
+//! every step). With the rows merged k deep it is 9.9·10⁻⁵ N at k = 2 and 9.3·10⁻⁵ N at k = 4,
+//! 0.3 % of the mean force (`tests/validation_uvlm.rs`, `free_wake_step_keeps_the_mean_force`).
+//! Cost: the wake's sums (two thirds of a paper-case run) fall by k.
 
 use super::{Lattice, push_bound};
 use crate::NumericalError;
@@ -120,15 +132,15 @@ pub(super) fn step_split(
     )
 }
 
-/// After a shed: with a wake time step of `k` aero steps, merges the second-newest row if it
-/// was not shed at a multiple of k (module docs). Clears `far` if that row was one of its
-/// sources.
+/// After a shed: with a wake time step of `k` aero steps, merges the row with k newer rows if
+/// it was not shed at a multiple of k (module docs, "Why k rows deep"). Clears `far` if that
+/// row was one of its sources.
 pub(super) fn thin_rows(wake: &mut Wake, k: usize, far: &mut FarWakeState) {
     let rows = wake.rows();
-    if k <= 1 || rows < 3 {
+    if k <= 1 || rows < k + 2 {
         return;
     }
-    let r = rows - 2;
+    let r = rows - 1 - k;
     if wake.shed_step[r].is_multiple_of(k) || r < wake.nodes.len() {
         return;
     }
@@ -140,7 +152,7 @@ pub(super) fn thin_rows(wake: &mut Wake, k: usize, far: &mut FarWakeState) {
 
 /// Removes row `r` (1 ≤ r < rows − 1, not rolled up) and merges the two rings it separated
 /// (module docs).
-fn merge_row(wake: &mut Wake, r: usize) {
+pub(super) fn merge_row(wake: &mut Wake, r: usize) {
     let (c, n) = (wake.columns, wake.columns - 1);
     debug_assert!(r >= 1 && r + 1 < wake.rows() && r >= wake.nodes.len());
     // Mean streamwise length at shedding of ring i of strip k (between rows k − 1 and k).
@@ -211,12 +223,18 @@ mod tests {
         let mut s = Segments::default();
         w.segments(None, &mut s);
         assert!(s.gamma.iter().any(|&g| (g - (5.0 - 3.5)).abs() < 1e-12));
-        // thin_rows merges the second-newest row unless shed at a multiple of k.
-        let mut w = wake(&[0.0, 1.0, 3.0, 1.0], &[0.0, 2.0, 4.0, 5.0]);
+        // thin_rows merges the row with k newer rows unless shed at a multiple of k.
+        let mut w = wake(
+            &[0.0, 1.0, 3.0, 1.0, 1.0, 1.0],
+            &[0.0, 2.0, 4.0, 5.0, 5.0, 5.0],
+        );
         thin_rows(&mut w, 3, &mut far);
-        assert_eq!(w.shed_step, vec![0, 1, 3]);
+        assert_eq!(w.shed_step, vec![0, 1, 3, 4, 5]);
         let mut w = wake(&[0.0, 1.0, 1.0, 1.0], &[0.0, 1.0, 1.0, 1.0]);
         thin_rows(&mut w, 2, &mut far);
-        assert_eq!(w.shed_step, vec![0, 1, 2, 3]);
+        assert_eq!(w.shed_step, vec![0, 2, 3]);
+        let mut w = wake(&[0.0, 1.0, 1.0, 1.0, 1.0], &[0.0, 1.0, 1.0, 1.0, 1.0]);
+        thin_rows(&mut w, 2, &mut far);
+        assert_eq!(w.shed_step, vec![0, 1, 2, 3, 4]);
     }
 }
