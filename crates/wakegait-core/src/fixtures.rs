@@ -133,7 +133,7 @@ pub fn ptera_flap_case(nc: usize, ns: usize, spc: usize) -> CaseParams {
                 bound_core: BoundCore::Model(CoreModel::Scully { radius: rc0 }),
                 wake_step: UvlmWakeStep::Euler,
                 motion_velocity: MotionVelocity::BackwardDifference,
-                trailing_leg: TrailingLeg::QUARTER_STEP,
+                trailing_leg: TrailingLeg::PTERA,
             }),
             spanwise_spacing: Spacing::Uniform,
             added_mass: false,

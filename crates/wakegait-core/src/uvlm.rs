@@ -61,9 +61,12 @@
 //! panels are 0.02 c̄ long at 4 × 20, the 0.03 c̄ core made the shedding diverge exponentially
 //! at Δt ≤ 0.25 c̄/U, C_L 4.9·10³³ after 2 spans, `tests/validation_uvlm_elliptic.rs`). The newest wake row's spanwise
 //! edges on the trailing legs take the legs' radius, so the two still cancel. With the cap
-//! and the membrane the three-axes paper case at 40 × 4 has smallest singular value 1.29
-//! over the cycle (condition ≤ 6.9·10²; the one-axis case 5.66). An explicit
-//! [`BoundCore::Model`] is used as given.
+//! and the membrane the three-axes paper case at 40 × 4 has smallest singular value 1.06
+//! over 50 phases of the cycle (condition ≤ 8.4·10²; the one-axis case 5.66); sampled 4000
+//! times per cycle it dips to 4.4·10⁻³ at phase 124.8° and 0.68 at 71.6°, where the wings
+//! cross (the arm roots' trailing-edge rings, the hand tips; "Known limit" below), and
+//! nowhere else since the trailing legs leave along the flow's part normal to the trailing
+//! edge ([`TrailingLeg::StepFraction`]). An explicit [`BoundCore::Model`] is used as given.
 //!
 //! **Known limit: the two wings meet under the body.** On the three-axes preset the two
 //! surfaces cross the body's symmetry plane at phase 72°–126° ([`wing_crossing`], 40
@@ -202,16 +205,36 @@ pub enum MotionVelocity {
 pub enum TrailingLeg {
     /// At the trailing edge plus a fraction of the step's relative motion,
     /// `TE + q Δt V_rel(TE)` (K&P §13.8: q = 0.2–0.3 of the distance the trailing edge travels
-    /// in a step; PteraSoftware uses q = ¼ with its backward-difference velocity). Default
-    /// q = ¼.
+    /// in a step; PteraSoftware uses q = ¼ with its backward-difference velocity), with the
+    /// displacement's part along the trailing edge (unit tangent ŝ) limited to a quarter of
+    /// the narrowest active strip beside the column. Default q = ¼.
+    ///
+    /// The limit keeps a narrow strip's trailing ring from folding over its own collocation
+    /// point: a morphing wing's tips move along the span faster than a cosine tip strip is
+    /// wide. On the three-axes preset at 40 elements the tip strip is 0.52 mm wide and its
+    /// trailing edge moves outboard at 0.88 m/s at phase 295°, so the whole `q Δt V_rel` put
+    /// the tip ring's rear leg 1.1 mm inboard and its collocation point outside the ring,
+    /// across the ring's own tip leg: the influence matrix passed through singular (σ_min 8.4 →
+    /// 0.067 within 0.001 s with the ¼-chord pitch axis; 0.022 at 297° with the spar axis,
+    /// sampling σ_min 4000 times per cycle) and the loads spiked for one step (0.42 N on a
+    /// 0.16 N peak). The limit binds only on the few strips narrower than 4 q Δt |V_rel·ŝ|
+    /// (the outer four of 40 cosine elements at T/100); dropping the whole spanwise part
+    /// instead also regularized the lattice but moved the three-axes case's thrust at T/100
+    /// further from its T/200 value (docs/uvlm.md, "Trailing legs and the time step").
     StepFraction(f64),
+    /// PteraSoftware's rule: `TE + q Δt V_rel(TE)` with the whole relative velocity (its
+    /// backward-difference velocity of a rolling point has a small spanwise part, the chord
+    /// of the arc). Kept for the method-for-method check (`fixtures::ptera_flap_case`).
+    StepFractionWholeVelocity(f64),
     /// A quarter panel behind the trailing edge along the chord (the steady VLM's rule).
     QuarterPanel,
 }
 
 impl TrailingLeg {
-    /// PteraSoftware's and the default: ¼ of the step's relative motion.
+    /// The default: ¼ of the step's relative motion normal to the trailing edge.
     pub const QUARTER_STEP: TrailingLeg = TrailingLeg::StepFraction(0.25);
+    /// PteraSoftware's: ¼ of the step's whole relative motion.
+    pub const PTERA: TrailingLeg = TrailingLeg::StepFractionWholeVelocity(0.25);
 }
 
 /// The bound rings' vortex core.
@@ -490,7 +513,7 @@ fn lattice(
     m: usize,
     (ws, wp, wm): (&WingState, &WingState, &WingState),
     span: f64,
-    trailing: TrailingLeg,
+    (trailing, gap): (TrailingLeg, &[bool]),
     dt: f64,
 ) -> Lattice {
     let cols = ws.edge_leading.len();
@@ -499,6 +522,36 @@ fn lattice(
         s.edge_leading[j] + (s.edge_trailing[j] - s.edge_leading[j]) * f
     };
     let vrel = |f: f64, j: usize| -> V3 { -(at(wp, f, j) - at(wm, f, j)) / span };
+    // The rear leg's displacement q Δt V_rel at column j, its spanwise part limited to a
+    // quarter of the narrowest active strip beside the column (TrailingLeg::StepFraction):
+    // ŝ the unit span direction there, the trailing edge's tangent without its part along
+    // the chord ĉ of the column and its neighbours (an elliptic tip's trailing edge turns
+    // chordwise and its tip chord is zero; its strips are as wide as their spanwise extent).
+    let te = |j: usize| at(ws, 1.0, j);
+    let (lo, hi) = (
+        |j: usize| j.saturating_sub(1),
+        |j: usize| (j + 1).min(cols - 1),
+    );
+    let leg = |j: usize, d: V3| -> V3 {
+        let c = (lo(j)..=hi(j))
+            .map(|k| te(k) - ws.edge_leading[k])
+            .sum::<V3>()
+            .try_normalize(0.0)
+            .unwrap_or_else(V3::zeros);
+        let across = |v: V3| v - c * v.dot(&c);
+        let s = across(te(hi(j)) - te(lo(j)))
+            .try_normalize(0.0)
+            .unwrap_or_else(V3::zeros);
+        let width = |i: usize| (!gap[i]).then(|| across(te(i + 1) - te(i)).norm());
+        let w = [j.checked_sub(1), (j < n).then_some(j)]
+            .into_iter()
+            .flatten()
+            .filter_map(width)
+            .fold(f64::INFINITY, f64::min);
+        let ds = d.dot(&s);
+        let limit = 0.25 * w;
+        d - s * (ds - ds.clamp(-limit, limit))
+    };
     let mut vertex = Vec::with_capacity((m + 1) * cols);
     let mut vertex_vrel = Vec::with_capacity((m + 1) * cols);
     for r in 0..=m {
@@ -506,6 +559,11 @@ fn lattice(
         for j in 0..cols {
             match (r == m, trailing) {
                 (true, TrailingLeg::StepFraction(q)) => {
+                    let v = vrel(1.0, j);
+                    vertex.push(te(j) + leg(j, v * (q * dt)));
+                    vertex_vrel.push(v);
+                }
+                (true, TrailingLeg::StepFractionWholeVelocity(q)) => {
                     let v = vrel(1.0, j);
                     vertex.push(at(ws, 1.0, j) + v * (q * dt));
                     vertex_vrel.push(v);
@@ -651,23 +709,11 @@ fn lattice_at(
     );
     let ruled = hand_membrane(kin);
     let m = params.chordwise_panels;
-    membrane_state(kin, ruled, t, &mut ws)?;
-    let mut lat = match params.motion_velocity {
-        MotionVelocity::Exact => {
-            membrane_state(kin, ruled, t + h, &mut wp)?;
-            membrane_state(kin, ruled, t - h, &mut wm)?;
-            lattice(m, (&ws, &wp, &wm), 2.0 * h, params.trailing_leg, dt)
-        }
-        MotionVelocity::BackwardDifference => {
-            membrane_state(kin, ruled, t - dt, &mut wm)?;
-            lattice(m, (&ws, &ws, &wm), dt, params.trailing_leg, dt)
-        }
-    };
     // A gap strip joins the two poses of one wrist section ([`Columns`]): two columns of
     // different segments at the same arc length (a rigid wing's element across the wrist
     // spans a nonzero width).
     let tol = 1e-9 * kin.wing.params.span;
-    lat.gap = kin
+    let gap: Vec<bool> = kin
         .elements
         .edges
         .windows(2)
@@ -679,6 +725,19 @@ fn lattice_at(
                 && (w[0].r - w[1].r).abs() <= tol
         })
         .collect();
+    membrane_state(kin, ruled, t, &mut ws)?;
+    let mut lat = match params.motion_velocity {
+        MotionVelocity::Exact => {
+            membrane_state(kin, ruled, t + h, &mut wp)?;
+            membrane_state(kin, ruled, t - h, &mut wm)?;
+            lattice(m, (&ws, &wp, &wm), 2.0 * h, (params.trailing_leg, &gap), dt)
+        }
+        MotionVelocity::BackwardDifference => {
+            membrane_state(kin, ruled, t - dt, &mut wm)?;
+            lattice(m, (&ws, &ws, &wm), dt, (params.trailing_leg, &gap), dt)
+        }
+    };
+    lat.gap = gap;
     let (base, capped) = params.bound_core.resolve(kin.wing.params.mean_chord, m);
     lat.cores = lat.edge_cores(base, capped);
     Ok(lat)

@@ -7,9 +7,15 @@
 //!    matrix over 50 phases of a cycle. Before the membrane rule and the capped bound core it
 //!    was 4.1·10⁻⁴ (cond 2.8·10⁵): the rotated hand wing crossed the arm wing, and the
 //!    0.12 c̄/m = 4.5 mm core was 9× wider than the 0.5 mm cosine tip strips and the body
-//!    strips where the feathered roots' trailing edges cross. Measured now: 0.450 (cond
-//!    3.4·10³); the one-axis preset 5.66. Bound: ≥ 0.05 and cond ≤ 3·10⁴, two orders of
-//!    magnitude above the singular lattice and below its conditioning.
+//!    strips where the feathered roots' trailing edges cross. Measured now (round 8): 1.059
+//!    (cond 8.4·10²); the one-axis preset 5.66. Bound: ≥ 0.05 and cond ≤ 3·10⁴, two orders
+//!    of magnitude above the singular lattice and below its conditioning. Fifty phases miss
+//!    narrow singular instants: sampled 4000 times per cycle the preset's σ_min dips to
+//!    4.4·10⁻³ at phase 124.8° (the arm roots' trailing-edge rings meeting on the symmetry
+//!    plane) and 0.68 at 71.6° (the hand tips), both where the wings cross (item 4).
+//! 5. **Tip trailing legs** (uvlm.rs `TrailingLeg::StepFraction`): over phase 290°–320°,
+//!    where nothing crosses, σ_min ≥ 5 with the spar and the ¼-chord pitch axis (the rear
+//!    leg displaced along the whole V_rel made it dip to 0.022 and 0.27).
 //! 2. **Loads continuous in ψ through 0.** The three-axes gait with a constant sweep ψ₀
 //!    (ψ₀ = 0 takes the pose's own surface, ψ₀ ≠ 0 the sheared membrane): the cycle-mean lift
 //!    and thrust at ψ₀ = ±1°, ±2° differ from ψ₀ = 0 by amounts that halve with ψ₀ (a jump
@@ -56,6 +62,37 @@ fn conditioning(case: &CaseParams) -> (f64, f64) {
         let (a, b) = influence_singular_values(case, &p, k as f64 * period / 50.0).unwrap();
         (lo.min(a), cond.max(b / a))
     })
+}
+
+/// The trailing ring's rear leg leaves the trailing edge along the relative flow's part normal
+/// to it (uvlm.rs, `TrailingLeg::StepFraction`): the three-axes preset's 0.52 mm tip strips
+/// (40 cosine elements) move outboard faster than their width per quarter step at phase
+/// 290°–320°, where no part of the wings crosses the symmetry plane. With the whole V_rel the
+/// tip ring's collocation point crossed its own tip leg and the influence matrix passed
+/// through singular: smallest σ_min over 401 phases there 0.022 (spar axis) and 0.27 (¼-chord
+/// axis; 0.067 at its exact instant, t = 0.41011 s). Measured with the normal part: 7.72 and
+/// 8.30. Asserted: ≥ 5 (the one-axis preset's smallest over the cycle is 5.65).
+#[test]
+fn tip_trailing_legs_keep_the_lattice_regular() {
+    use wakegait_core::geometry::PitchAxis;
+    for axis in [None, Some(0.25)] {
+        let mut c = uvlm_case(Morphing::ThreeAxes(presets::three_axes()), 40, 4, 100);
+        if let Some(a) = axis {
+            c.wing.pitch_axis = PitchAxis::ChordFraction(a);
+        }
+        let AeroModel::Uvlm(p) = c.aero.model else {
+            unreachable!()
+        };
+        let period = c.gait.period();
+        let lo = (0..=400)
+            .map(|k| {
+                let phase = (290.0 + 30.0 * k as f64 / 400.0) / 360.0;
+                influence_singular_values(&c, &p, phase * period).unwrap().0
+            })
+            .fold(f64::INFINITY, f64::min);
+        println!("pitch axis {axis:?}: smallest sigma_min over 290-320 deg {lo:.4e}");
+        assert!(lo >= 5.0, "pitch axis {axis:?}: smallest sigma_min {lo:e}");
+    }
 }
 
 #[test]
@@ -227,8 +264,8 @@ fn crossing_depths_quoted_in_the_docs() {
         ),
         (
             "UVLM robot optimum, round 8",
-            armwing(0.190332, 14.682598),
-            Some((1.6, 16.9)),
+            armwing(0.189763, 13.904594),
+            Some((1.8, 16.7)),
             None,
         ),
         (
