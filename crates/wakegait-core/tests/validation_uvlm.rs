@@ -162,6 +162,24 @@ fn split_wrist_with_coincident_columns_is_the_rigid_lattice() {
     }
 }
 
+/// A rigid wing flapping 25° at 2 Hz, U = 1 m/s, 12 elements × 2 panels, 48 steps per cycle,
+/// `steps` steps, with the wake `mode` (the wake-step tests below).
+fn flapping_case(mode: WakeMode, steps: usize) -> CaseParams {
+    let mut case = steady_case(0.34, 2, 12);
+    case.gait = GaitParams::symmetric(
+        2.0,
+        0.0,
+        Morphing::Rigid {
+            flap: FourierSeries::sine(25f64.to_radians()),
+            pitch: FourierSeries::constant(0.0),
+        },
+    );
+    case.wake.mode = mode;
+    case.solver.time_step = 1.0 / 96.0;
+    case.solver.steps = steps;
+    case
+}
+
 /// The free wake's time step (module `uvlm::wake_motion`, "Wake time step"): the wake moves
 /// every k aero steps over Δt_w = kΔt (RK4, far wake extrapolated), its rows older than k
 /// steps thinned to every k-th. A flapping wing (25° flap, 2 Hz, U = 1 m/s, 12 elements × 2
@@ -175,18 +193,7 @@ fn split_wrist_with_coincident_columns_is_the_rigid_lattice() {
 /// 11×).
 #[test]
 fn free_wake_step_keeps_the_mean_force() {
-    let mut case = steady_case(0.34, 2, 12);
-    case.gait = GaitParams::symmetric(
-        2.0,
-        0.0,
-        Morphing::Rigid {
-            flap: FourierSeries::sine(25f64.to_radians()),
-            pitch: FourierSeries::constant(0.0),
-        },
-    );
-    case.wake.mode = WakeMode::Free;
-    case.solver.time_step = 1.0 / 96.0;
-    case.solver.steps = 72;
+    let case = flapping_case(WakeMode::Free, 72);
     let mean = |k: usize| {
         let mut c = case.clone();
         c.wake.shed_interval = k;
@@ -221,18 +228,7 @@ fn free_wake_step_keeps_the_mean_force() {
 /// Asserted: ripple ≤ 3× k = 1's (the old rule fails by 13×), series within 3 % of the peak.
 #[test]
 fn thinned_wake_does_not_ripple_the_loads() {
-    let mut case = steady_case(0.34, 2, 12);
-    case.gait = GaitParams::symmetric(
-        2.0,
-        0.0,
-        Morphing::Rigid {
-            flap: FourierSeries::sine(25f64.to_radians()),
-            pitch: FourierSeries::constant(0.0),
-        },
-    );
-    case.wake.mode = WakeMode::Prescribed;
-    case.solver.time_step = 1.0 / 96.0;
-    case.solver.steps = 96;
+    let case = flapping_case(WakeMode::Prescribed, 96);
     let run = |k: usize| {
         let mut c = case.clone();
         c.wake.shed_interval = k;
