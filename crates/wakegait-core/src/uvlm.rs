@@ -61,9 +61,9 @@
 //! panels are 0.02 c̄ long at 4 × 20, the 0.03 c̄ core made the shedding diverge exponentially
 //! at Δt ≤ 0.25 c̄/U, C_L 4.9·10³³ after 2 spans, `tests/validation_uvlm_elliptic.rs`). The newest wake row's spanwise
 //! edges on the trailing legs take the legs' radius, so the two still cancel. With the cap
-//! and the membrane the three-axes paper case at 40 × 4 has smallest singular value 1.06
-//! over 50 phases of the cycle (condition ≤ 8.4·10²; the one-axis case 5.66); sampled 4000
-//! times per cycle it dips to 4.4·10⁻³ at phase 124.8° and 0.68 at 71.6°, where the wings
+//! and the membrane the three-axes paper case at 40 × 4 has smallest singular value 1.29
+//! over 50 phases of the cycle (condition ≤ 6.9·10²; the one-axis case 5.66); sampled 4000
+//! times per cycle it dips to 2.2·10⁻³ at phase 124.8° and 0.19 at 72.5°, where the wings
 //! cross (the arm roots' trailing-edge rings, the hand tips; "Known limit" below), and
 //! nowhere else since the trailing legs leave along the flow's part normal to the trailing
 //! edge ([`TrailingLeg::StepFraction`]). An explicit [`BoundCore::Model`] is used as given.
