@@ -971,16 +971,6 @@ pub struct CrossingPoint {
     pub trailing_edge: bool,
 }
 
-impl WingCrossing {
-    /// The larger of the arm and hand wings' depths \[m\].
-    pub fn max_depth(&self) -> f64 {
-        [self.arm, self.hand]
-            .iter()
-            .flatten()
-            .fold(0.0, |m, p| m.max(p.depth))
-    }
-}
-
 /// The crossing of `case`'s two wings over its run, if any (a check of the kinematics at every
 /// output step; `None` if the wings stay on their own sides), on the surface the case's model
 /// sees: the UVLM's membrane of [`panel_lines`], or for the lifting line the pose's own

@@ -311,3 +311,51 @@ fn symmetric_half_solve_is_the_full_lattice() {
         assert!(df <= 1e-12 && dg <= 1e-12, "{mode:?}: {df}, {dg}");
     }
 }
+
+/// `uvlm::element_wake` (the UVLM's wake on the lifting line's layout, for W) merges the up to
+/// k − 1 young rows the wake has not merged yet, as the wake itself merges older ones
+/// (`uvlm::wake_motion`, "Why k rows deep"): on a rigid wing (one panel column per element)
+/// after 24 steps at k = 2 (rows shed at …, 20, 22, 23, 24), every row it keeps was shed at a multiple of 2, and the ring
+/// behind the last young odd row carries the length-weighted circulation of the two rings
+/// that row separated (to round-off).
+#[test]
+fn element_wake_merges_the_young_rows() {
+    let mut case = flapping_case(WakeMode::Prescribed, 24);
+    case.wake.shed_interval = 2;
+    let r = simulate(&case, &mut |_| {}).unwrap();
+    let raw = &r.final_wake;
+    let out = wakegait_core::uvlm::element_wake(&case, raw).unwrap();
+    assert!(
+        out.shed_step.iter().all(|s| s % 2 == 0),
+        "{:?}",
+        out.shed_step
+    );
+    // The young odd row: among the raw wake's rows shed at an odd step, the newest but one
+    // row excluded (the newest is dropped, not merged).
+    let rows = raw.shed_step.len();
+    let r_odd = (1..rows - 1)
+        .rev()
+        .find(|&k| raw.shed_step[k] % 2 == 1)
+        .expect("an unmerged odd row");
+    assert!(rows - 1 - r_odd < 2, "the odd row is one of the k newest");
+    let (c, n) = (raw.columns, raw.columns - 1);
+    let length = |k: usize, i: usize| {
+        0.5 * (raw.stream_length0[k * c + i] + raw.stream_length0[k * c + i + 1])
+    };
+    let r_next = raw.shed_step[r_odd + 1];
+    let k_out = out.shed_step.iter().position(|&s| s == r_next).unwrap();
+    let gmax = raw.row_gamma.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
+    for i in 0..n {
+        let (la, lb) = (length(r_odd, i), length(r_odd + 1, i));
+        let (ga, gb) = (
+            raw.row_gamma[r_odd * n + i],
+            raw.row_gamma[(r_odd + 1) * n + i],
+        );
+        let want = (ga * la + gb * lb) / (la + lb);
+        let got = out.row_circulation(k_out)[i];
+        assert!(
+            (got - want).abs() <= 1e-12 * gmax,
+            "ring {i}: {got} vs {want}"
+        );
+    }
+}

@@ -334,3 +334,29 @@ fn default_f32_sums_give_the_f64_loads() {
     );
     assert!(peak > 0.0 && diff <= 1e-5 * peak, "{diff} of {peak}");
 }
+
+/// The default rear leg (`TrailingLeg::StepFraction`: the spanwise part of its displacement
+/// limited to a quarter of the narrowest strip beside it) binds only on strips narrower than
+/// 4 q Δt |V_rel·ŝ|: on PteraSoftware's case (17 mm uniform strips, a rigid wing rolling, whose
+/// backward-difference velocity has only the arc's small spanwise part) it gives the loads of
+/// PteraSoftware's own rule (`TrailingLeg::PTERA`, the fixture's) bit for bit, so switching the
+/// default left the PteraSoftware check unchanged (docs/uvlm.md, "Trailing legs and the time
+/// step").
+#[test]
+fn default_trailing_leg_is_ptera_s_on_its_case() {
+    use wakegait_core::aero::AeroModel;
+    use wakegait_core::uvlm::TrailingLeg;
+    let ptera = ptera_flap_case(4, 10, 30);
+    let mut default = ptera.clone();
+    let AeroModel::Uvlm(p) = &mut default.aero.model else {
+        unreachable!()
+    };
+    assert_eq!(p.trailing_leg, TrailingLeg::PTERA);
+    p.trailing_leg = TrailingLeg::QUARTER_STEP;
+    let a = simulate(&ptera, &mut |_| {}).expect("run");
+    let b = simulate(&default, &mut |_| {}).expect("run");
+    assert_eq!(a.records.len(), b.records.len());
+    for (x, y) in a.records.iter().zip(&b.records) {
+        assert_eq!(x.force, y.force, "step {}", x.step);
+    }
+}
