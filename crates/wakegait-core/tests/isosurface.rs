@@ -193,6 +193,17 @@ fn sphere_mesh(r: f64, h: f64) -> TriMesh {
     marching_cubes(&f, &grid, 0.0).unwrap()
 }
 
+/// A level the field never reaches gives no triangles, and an area of +0 (not the −0 of
+/// `f64::sum` over nothing, which `summary.json` printed as `"area_m2": -0.0`).
+#[test]
+fn empty_surface_has_positive_zero_area() {
+    let grid = Grid::new([0.0; 3], [0.1; 3], [4, 4, 4]).unwrap();
+    let m = marching_cubes(&sample(&grid, |_| 0.0), &grid, 1.0).unwrap();
+    assert!(m.triangles.is_empty());
+    let a = m.area();
+    assert!(a == 0.0 && a.is_sign_positive(), "area {a:?}");
+}
+
 /// Sphere r = 0.3 m from its distance field f = r − |x − c| (positive inside), level 0.
 /// Exact area 4πr², volume 4/3·πr³. The vertices lie on the sphere to O(h²) (linear
 /// interpolation of a field with curvature 1/r) and the flat triangles cut inside it by O(h²/r),

@@ -96,13 +96,15 @@ impl TriMesh {
         ])
     }
 
-    /// Total area \[m²\]. Triangles with an out-of-range index are skipped.
+    /// Total area \[m²\]; +0 for an empty surface (`f64::sum` of nothing is −0, which
+    /// `summary.json` would print as `-0.0`). Triangles with an out-of-range index are skipped.
     pub fn area(&self) -> f64 {
         self.triangles
             .iter()
             .filter_map(|t| self.corners(t))
-            .map(|[a, b, c]| 0.5 * norm(cross(sub(b, a), sub(c, a))))
-            .sum()
+            .fold(0.0, |s, [a, b, c]| {
+                s + 0.5 * norm(cross(sub(b, a), sub(c, a)))
+            })
     }
 
     /// Area \[m²\] of each connected component (triangles sharing a vertex; marching-cubes
