@@ -61,12 +61,13 @@
 //! panels are 0.02 c̄ long at 4 × 20, the 0.03 c̄ core made the shedding diverge exponentially
 //! at Δt ≤ 0.25 c̄/U, C_L 4.9·10³³ after 2 spans, `tests/validation_uvlm_elliptic.rs`). The newest wake row's spanwise
 //! edges on the trailing legs take the legs' radius, so the two still cancel. With the cap
-//! and the membrane the three-axes paper case at 40 × 4 has smallest singular value 1.29
-//! over 50 phases of the cycle (condition ≤ 6.9·10²; the one-axis case 5.66); sampled 4000
+//! and the membrane the three-axes paper case at 40 × 4 has smallest singular value 1.32
+//! over 50 phases of the cycle (condition ≤ 6.8·10²; the one-axis case 5.66); sampled 4000
 //! times per cycle it dips to 2.2·10⁻³ at phase 124.8° and 0.19 at 72.5°, where the wings
 //! cross (the arm roots' trailing-edge rings, the hand tips; "Known limit" below), and
 //! nowhere else since the trailing legs leave along the flow's part normal to the trailing
-//! edge ([`TrailingLeg::StepFraction`]). An explicit [`BoundCore::Model`] is used as given.
+//! edge ([`TrailingLeg::StepFraction`]; measured with its spanwise limit, before its
+//! displacement was also taken along the surface). An explicit [`BoundCore::Model`] is used as given.
 //!
 //! **Known limit: the two wings meet under the body.** On the three-axes preset the two
 //! surfaces cross the body's symmetry plane at phase 72°–126° ([`wing_crossing`], 40
@@ -121,7 +122,11 @@
 //! after the solve at t_s the wake points move (free wake) and a new row is shed at the
 //! trailing ring's rear vertices at t_{s+1}, so the newest wake ring (between that row and the
 //! previous one) carries G_{m−1,i}(t_s) ([`crate::wake::RingCirculation::AtShedding`], forced
-//! for this model). The wake rows are the case's [`crate::wake::Wake`]; its points move with
+//! for this model). The rear vertices lie a quarter of the step's relative
+//! motion behind the trailing edge, along the surface ([`TrailingLeg::StepFraction`]: the
+//! sheet leaves the edge tangentially, and the part of the kinematic V_rel normal to the
+//! surface, which the bound vorticity's downwash cancels at the edge, made the loads depend
+//! on Δt). The wake rows are the case's [`crate::wake::Wake`]; its points move with
 //! the velocity induced by the bound rings (with the wake's core model, age 0) and the wake, by
 //! forward Euler ([`UvlmWakeStep::Euler`], PteraSoftware's) or by the case's integrator
 //! (Adams–Bashforth 2; a Runge–Kutta integrator with the wing's lattice at the stage times and
@@ -203,35 +208,51 @@ pub enum MotionVelocity {
 /// Where the trailing ring's rear leg (and so the newest wake row) lies.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TrailingLeg {
-    /// At the trailing edge plus a fraction of the step's relative motion,
-    /// `TE + q Δt V_rel(TE)` (K&P §13.8: q = 0.2–0.3 of the distance the trailing edge travels
-    /// in a step; PteraSoftware uses q = ¼ with its backward-difference velocity), with the
-    /// displacement's part along the trailing edge (unit tangent ŝ) limited to a quarter of
-    /// the narrowest active strip beside the column. Default q = ¼.
+    /// At the trailing edge plus a fraction of the step's relative motion along the surface,
+    /// `TE + q Δt V_t(TE)` (K&P §13.8: q = 0.2–0.3 of the distance the trailing edge travels
+    /// in a step; PteraSoftware uses q = ¼ with the whole V_rel). V_t is V_rel without its
+    /// part along the surface's normal (ĉ × ŝ, from the chords of the column and its
+    /// neighbours and the trailing edge's span direction ŝ), and its part along ŝ is limited
+    /// to a quarter of the narrowest active strip beside the column. Default q = ¼.
     ///
-    /// The limit keeps a narrow strip's trailing ring from folding over its own collocation
-    /// point: a morphing wing's tips move along the span faster than a cosine tip strip is
-    /// wide. On the three-axes preset at 40 elements the tip strip is 0.52 mm wide and its
-    /// trailing edge moves outboard at 0.88 m/s at phase 295°, so the whole `q Δt V_rel` put
-    /// the tip ring's rear leg 1.1 mm inboard and its collocation point outside the ring,
-    /// across the ring's own tip leg: the influence matrix passed through singular (σ_min 8.4 →
-    /// 0.067 within 0.001 s with the ¼-chord pitch axis; 0.022 at 297° with the spar axis,
-    /// sampling σ_min 4000 times per cycle) and the loads spiked for one step (0.42 N on a
-    /// 0.16 N peak). The limit binds only on the few strips narrower than 4 q Δt |V_rel·ŝ|
-    /// (the outer four of 40 cosine elements at T/100); dropping the whole spanwise part
-    /// instead also regularized the lattice but moved the three-axes case's thrust at T/100
-    /// further from its T/200 value (docs/uvlm.md, "Trailing legs and the time step").
+    /// **Along the surface.** The sheet leaves the trailing edge tangentially (the Kutta
+    /// condition: no flow around the edge); the kinematic V_rel alone is not tangent where
+    /// the wing plunges fast, but the air's velocity at the edge is, because the bound
+    /// vorticity's downwash cancels the normal part there. With the whole V_rel the newest
+    /// shed vortex sat up to q Δt |V_rel·n| off the surface (6 mm at the paper case's tips at
+    /// T/100, ⅙ of a panel chord), and the loads depended on that offset, i.e. on Δt: the
+    /// one-axis case's mean thrust at T/100 was 4.12 mN with q = ¼, 4.64 with q = 0.1 and
+    /// −2.89 with q = ½, against 4.82 at T/400 (free and prescribed wake alike). In the
+    /// surface: 4.67 mN at T/100, the same T/400 limit, and Theodorsen's plunge (whose
+    /// normal velocity is small) unchanged to 10⁻⁵ (docs/uvlm.md, "The rear leg along the
+    /// surface").
+    ///
+    /// **The spanwise limit** keeps a narrow strip's trailing ring from folding over its own
+    /// collocation point: a morphing wing's tips move along the span faster than a cosine tip
+    /// strip is wide. On the three-axes preset at 40 elements the tip strip is 0.52 mm wide
+    /// and its trailing edge moves outboard at 0.88 m/s at phase 295°, so the whole
+    /// `q Δt V_rel` put the tip ring's rear leg 1.1 mm inboard and its collocation point
+    /// outside the ring, across the ring's own tip leg: the influence matrix passed through
+    /// singular (σ_min 8.4 → 0.067 within 0.001 s with the ¼-chord pitch axis; 0.022 at 297°
+    /// with the spar axis, sampling σ_min 4000 times per cycle) and the loads spiked for one
+    /// step (0.42 N on a 0.16 N peak). The limit binds only on the few strips narrower than
+    /// 4 q Δt |V_rel·ŝ| (the outer four of 40 cosine elements at T/100); dropping the whole
+    /// spanwise part instead also regularized the lattice but moved the three-axes case's
+    /// thrust at T/100 further from its T/200 value (docs/uvlm.md, "Trailing legs and the
+    /// time step").
     StepFraction(f64),
-    /// PteraSoftware's rule: `TE + q Δt V_rel(TE)` with the whole relative velocity (its
-    /// backward-difference velocity of a rolling point has a small spanwise part, the chord
-    /// of the arc). Kept for the method-for-method check (`fixtures::ptera_flap_case`).
+    /// PteraSoftware's rule: `TE + q Δt V_rel(TE)` with the whole relative velocity, normal
+    /// part included (its backward-difference velocity of a rolling point also has a small
+    /// spanwise part, the chord of the arc). Kept for the method-for-method check
+    /// (`fixtures::ptera_flap_case`).
     StepFractionWholeVelocity(f64),
     /// A quarter panel behind the trailing edge along the chord (the steady VLM's rule).
     QuarterPanel,
 }
 
 impl TrailingLeg {
-    /// The default: ¼ of the step's relative motion normal to the trailing edge.
+    /// The default: ¼ of the step's relative motion along the surface, normal to the
+    /// trailing edge (its spanwise part limited).
     pub const QUARTER_STEP: TrailingLeg = TrailingLeg::StepFraction(0.25);
     /// PteraSoftware's: ¼ of the step's whole relative motion.
     pub const PTERA: TrailingLeg = TrailingLeg::StepFractionWholeVelocity(0.25);
@@ -522,11 +543,12 @@ fn lattice(
         s.edge_leading[j] + (s.edge_trailing[j] - s.edge_leading[j]) * f
     };
     let vrel = |f: f64, j: usize| -> V3 { -(at(wp, f, j) - at(wm, f, j)) / span };
-    // The rear leg's displacement q Δt V_rel at column j, its spanwise part limited to a
-    // quarter of the narrowest active strip beside the column (TrailingLeg::StepFraction):
-    // ŝ the unit span direction there, the trailing edge's tangent without its part along
-    // the chord ĉ of the column and its neighbours (an elliptic tip's trailing edge turns
-    // chordwise and its tip chord is zero; its strips are as wide as their spanwise extent).
+    // The rear leg's displacement q Δt V_rel at column j in the surface, its spanwise part
+    // limited to a quarter of the narrowest active strip beside the column
+    // (TrailingLeg::StepFraction): ĉ the unit chord of the column and its neighbours, ŝ the
+    // unit span direction there, the trailing edge's tangent without its part along ĉ (an
+    // elliptic tip's trailing edge turns chordwise and its tip chord is zero; its strips are
+    // as wide as their spanwise extent), ĉ × ŝ the surface's normal.
     let te = |j: usize| at(ws, 1.0, j);
     let (lo, hi) = (
         |j: usize| j.saturating_sub(1),
@@ -548,6 +570,10 @@ fn lattice(
             .flatten()
             .filter_map(width)
             .fold(f64::INFINITY, f64::min);
+        // The part along the surface's normal ĉ × ŝ is dropped: the sheet leaves the trailing
+        // edge along the surface (module docs, "Kutta condition and wake").
+        let normal = c.cross(&s);
+        let d = d - normal * d.dot(&normal);
         let ds = d.dot(&s);
         let limit = 0.25 * w;
         d - s * (ds - ds.clamp(-limit, limit))

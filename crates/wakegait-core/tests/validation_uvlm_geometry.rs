@@ -7,15 +7,15 @@
 //!    matrix over 50 phases of a cycle. Before the membrane rule and the capped bound core it
 //!    was 4.1·10⁻⁴ (cond 2.8·10⁵): the rotated hand wing crossed the arm wing, and the
 //!    0.12 c̄/m = 4.5 mm core was 9× wider than the 0.5 mm cosine tip strips and the body
-//!    strips where the feathered roots' trailing edges cross. Measured now (round 8): 1.291
-//!    (cond 6.9·10²); the one-axis preset 5.66. Bound: ≥ 0.05 and cond ≤ 3·10⁴, two orders
+//!    strips where the feathered roots' trailing edges cross. Measured now (round 8): 1.317
+//!    (cond 6.8·10²; 1.291 and 6.9·10² before the rear leg moved along the surface); the one-axis preset 5.66. Bound: ≥ 0.05 and cond ≤ 3·10⁴, two orders
 //!    of magnitude above the singular lattice and below its conditioning. Fifty phases miss
 //!    narrow singular instants: sampled 4000 times per cycle the preset's σ_min dips to
 //!    2.2·10⁻³ at phase 124.8° (the arm roots' trailing-edge rings meeting on the symmetry
 //!    plane) and 0.19 at 72.5° (the hand tips), both where the wings cross (item 4).
 //! 5. **Tip trailing legs** (uvlm.rs `TrailingLeg::StepFraction`): over phase 290°–320°,
 //!    where nothing crosses, σ_min ≥ 5 with the spar and the ¼-chord pitch axis (measured
-//!    7.74 and 8.32; the rear leg displaced along the whole V_rel made it dip to 0.022 and
+//!    7.75 and 8.32; the rear leg displaced along the whole V_rel made it dip to 0.022 and
 //!    0.27).
 //! 2. **Loads continuous in ψ through 0.** The three-axes gait with a constant sweep ψ₀
 //!    (ψ₀ = 0 takes the pose's own surface, ψ₀ ≠ 0 the sheared membrane): the cycle-mean lift
@@ -73,7 +73,7 @@ fn conditioning(case: &CaseParams) -> (f64, f64) {
 /// tip ring's collocation point crossed its own tip leg and the influence matrix passed
 /// through singular: smallest σ_min over 401 phases there 0.022 (spar axis) and 0.27 (¼-chord
 /// axis; 0.067 at its exact instant, t = 0.41011 s). Measured with the spanwise part limited:
-/// 7.74 and 8.32. Asserted: ≥ 5 (the one-axis preset's smallest over the cycle is 5.65).
+/// 7.75 and 8.32 (the displacement along the surface; 7.74 and 8.32 with its normal part). Asserted: ≥ 5 (the one-axis preset's smallest over the cycle is 5.65).
 #[test]
 fn tip_trailing_legs_keep_the_lattice_regular() {
     use wakegait_core::geometry::PitchAxis;
@@ -268,6 +268,12 @@ fn crossing_depths_quoted_in_the_docs() {
             "UVLM robot optimum, round 8",
             armwing(0.189763, 13.904594),
             Some((1.8, 16.7)),
+            None,
+        ),
+        (
+            "UVLM robot optimum, round 8, rear leg along the surface",
+            armwing(0.188190, 20.600950),
+            Some((3.1, 16.4)),
             None,
         ),
         (

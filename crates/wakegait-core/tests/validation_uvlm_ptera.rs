@@ -335,17 +335,21 @@ fn default_f32_sums_give_the_f64_loads() {
     assert!(peak > 0.0 && diff <= 1e-5 * peak, "{diff} of {peak}");
 }
 
-/// The default rear leg (`TrailingLeg::StepFraction`: the spanwise part of its displacement
-/// limited to a quarter of the narrowest strip beside it) binds only on strips narrower than
-/// 4 q Δt |V_rel·ŝ|: on PteraSoftware's case (17 mm uniform strips, a rigid wing rolling, whose
-/// backward-difference velocity has only the arc's small spanwise part) it gives the loads of
-/// PteraSoftware's own rule (`TrailingLeg::PTERA`, the fixture's) bit for bit, so switching the
-/// default left the PteraSoftware check unchanged (docs/uvlm.md, "Trailing legs and the time
-/// step").
+/// The default rear leg (`TrailingLeg::StepFraction`: its displacement along the surface,
+/// the spanwise part limited) against PteraSoftware's own rule (`TrailingLeg::PTERA`, the
+/// whole V_rel, the fixture's) on PteraSoftware's case, both against PteraSoftware's
+/// reference: what the default's difference of method does on the method-for-method case.
+/// The rules differ by the rear leg's offset normal to the surface, q Δt |V_rel·n|, up to
+/// 4.6 mm at the tips (rolling at 1.1 m/s, Δt = T/30), an eighth of a panel chord. Measured:
+/// PteraSoftware's rule +1.3 / −2.1 / +0.3 / −0.6 % (mean C_L, mean C_T, RMS C_L, RMS C_T
+/// against PteraSoftware), the default −0.6 / −3.7 / −0.6 / −2.0 %, correlations 1.00000 /
+/// 0.99993: the rules differ by 0.9–1.9 %. Asserted: ≤ 2.5 % between the rules in each, and
+/// correlations ≥ 0.9999 for the default.
 #[test]
-fn default_trailing_leg_is_ptera_s_on_its_case() {
+fn default_trailing_leg_on_ptera_s_case() {
     use wakegait_core::aero::AeroModel;
     use wakegait_core::uvlm::TrailingLeg;
+    let reference = ptera_last_cycle();
     let ptera = ptera_flap_case(4, 10, 30);
     let mut default = ptera.clone();
     let AeroModel::Uvlm(p) = &mut default.aero.model else {
@@ -353,10 +357,36 @@ fn default_trailing_leg_is_ptera_s_on_its_case() {
     };
     assert_eq!(p.trailing_leg, TrailingLeg::PTERA);
     p.trailing_leg = TrailingLeg::QUARTER_STEP;
-    let a = simulate(&ptera, &mut |_| {}).expect("run");
-    let b = simulate(&default, &mut |_| {}).expect("run");
-    assert_eq!(a.records.len(), b.records.len());
-    for (x, y) in a.records.iter().zip(&b.records) {
-        assert_eq!(x.force, y.force, "step {}", x.step);
+    let (pcl, pct): (Vec<f64>, Vec<f64>) = reference.iter().map(|r| (r.1, r.2)).unzip();
+    let mut stats = vec![];
+    for (label, case) in [("PteraSoftware's rule", &ptera), ("default", &default)] {
+        let c = coefficients(case);
+        let (cl, ct): (Vec<f64>, Vec<f64>) = reference.iter().map(|r| c[r.0]).unzip();
+        stats.push((
+            [mean(&cl), mean(&ct), rms(&cl), rms(&ct)],
+            correlation(&cl, &pcl).min(correlation(&ct, &pct)),
+        ));
+        println!(
+            "{label}: mean C_L {:.4} ({:+.1} %), mean C_T {:.4} ({:+.1} %), RMS C_L {:.4} \
+             ({:+.1} %), RMS C_T {:.4} ({:+.1} %), correlation {:.5} / {:.5}",
+            mean(&cl),
+            100.0 * (mean(&cl) / mean(&pcl) - 1.0),
+            mean(&ct),
+            100.0 * (mean(&ct) / mean(&pct) - 1.0),
+            rms(&cl),
+            100.0 * (rms(&cl) / rms(&pcl) - 1.0),
+            rms(&ct),
+            100.0 * (rms(&ct) / rms(&pct) - 1.0),
+            correlation(&cl, &pcl),
+            correlation(&ct, &pct)
+        );
     }
+    let ((rule, _), (ours, corr)) = (stats[0], stats[1]);
+    for (a, b) in ours.iter().zip(rule) {
+        assert!(
+            ((a - b) / b).abs() <= 0.025,
+            "default {a} vs PteraSoftware's rule {b}"
+        );
+    }
+    assert!(corr >= 0.9999, "correlation {corr}");
 }
