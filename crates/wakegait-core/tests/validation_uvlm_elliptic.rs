@@ -17,24 +17,29 @@
 //! also capped at half the chord of the rings it bounds (round 7; before: C_L 4.9·10³³ after
 //! 2 spans at m = 4, n = 20): `default_bound_core_is_stable_at_small_time_steps` checks it.
 //!
-//! Measured (`elliptic_wing_table`; Helmbold C_L = 0.25687, Prandtl 0.26319), m = 2:
+//! Measured (`elliptic_wing_table`; Helmbold C_L = 0.25687, Prandtl 0.26319), m = 2, with the
+//! trailing ring's rear leg along the plate (uvlm.rs `TrailingLeg::StepFraction`; round 8):
 //!
 //! | n (spanwise) | C_L | vs Helmbold | e − 1 |
 //! |---|---|---|---|
-//! | 10 | 0.256291 | −0.22 % | 0.139 |
-//! | 20 | 0.254717 | −0.84 % | 0.073 |
-//! | 40 | 0.253064 | −1.48 % | 0.040 |
-//! | 80 | 0.252048 | −1.88 % | 0.024 |
-//! | 160 | 0.251564 | −2.06 % | 0.016 |
+//! | 10 | 0.256234 | −0.25 % | 0.139 |
+//! | 20 | 0.254643 | −0.87 % | 0.073 |
+//! | 40 | 0.252952 | −1.52 % | 0.040 |
+//! | 80 | 0.251858 | −1.95 % | 0.023 |
+//! | 160 | 0.251238 | −2.19 % | 0.015 |
 //!
-//! C_L's successive differences 1.57, 1.65, 1.02, 0.48 ·10⁻³: first order in 1/n once n ≥ 40
-//! (ratio 2.1), limit (Richardson) ≈ 0.2511, −2.3 % from Helmbold's formula (itself an
-//! approximate lifting-surface correction; uniform spacing converges to the same 0.2511).
-//! e − 1 → 0 at order ≈ 0.6–1 in 1/n (ratios 1.9, 1.8, 1.7, 1.5; at m = 1: 2.1, 2.1, 2.2, 2.5).
-//! Chordwise at n = 20: C_L 0.254653, 0.254717, 0.254722, 0.254721 for m = 1, 2, 4, 8
-//! (converged in m long before n), e − 1 = 0.063, 0.073, 0.071, 0.069. The starting vortex and
-//! Δt: at n = 40, 20 spans of travel at Δt = 0.5 c̄/U give C_L +0.02 % and e − 1 0.042 instead
-//! of 0.040 (a bias common to all resolutions); Δt = 0.25 … 1 c̄/U moves C_L by ≤ 0.015 %.
+//! C_L's successive differences 1.59, 1.69, 1.09, 0.62 ·10⁻³: about first order in 1/n once
+//! n ≥ 40 (ratio 1.76), limit (Richardson) ≈ 0.2504, −2.5 % from Helmbold's formula (itself an
+//! approximate lifting-surface correction). e − 1 → 0 at order ≈ 0.6–0.9 in 1/n (ratios 1.9,
+//! 1.8, 1.7, 1.6; at m = 1: 2.1, 2.1, 2.2, 2.7). Chordwise at n = 20: C_L 0.254595, 0.254643,
+//! 0.254647, 0.254647 for m = 1, 2, 4, 8 (converged in m long before n), e − 1 = 0.062, 0.073,
+//! 0.071, 0.068. The starting vortex and Δt: at n = 40, 20 spans of travel at Δt = 0.5 c̄/U
+//! give C_L +0.04 % and e − 1 0.042 instead of 0.040 (a bias common to all resolutions);
+//! Δt = 0.25 … 1 c̄/U moves C_L by ≤ 0.035 %. With the rear leg along the kinematic V_rel (the
+//! free stream, 3° off the plate; before round 8's change) the rows were 0.256291, 0.254717,
+//! 0.253064, 0.252048, 0.251564 (differences ratio 2.1, limit ≈ 0.2511, and uniform spacing
+//! converged to the same value): the near wake's direction at the trailing edge moves C_L by
+//! 0.02–0.13 %.
 
 mod common;
 
@@ -114,22 +119,23 @@ fn elliptic_wing_lift_and_induced_drag_converge_in_spanwise_panels() {
             100.0 * (cl / h - 1.0)
         );
     }
-    // C_L within 3 % of Helmbold: measured −1.5 … −2.1 %, converging to −2.3 % (module docs).
+    // C_L within 3 % of Helmbold: measured −1.5 … −2.2 %, converging to −2.5 % (module docs).
     for (cl, _) in &runs {
         assert!((cl / h - 1.0).abs() < 0.03, "C_L {cl} vs Helmbold {h}");
     }
-    // First order in 1/n: the ratio of successive differences is 2 (measured 2.10).
+    // First order in 1/n: the ratio of successive differences is 2 (measured 1.76; 2.10
+    // with the rear leg along the free stream, module docs).
     let (d1, d2) = (runs[0].0 - runs[1].0, runs[1].0 - runs[2].0);
     let ratio = d1 / d2;
     assert!((1.6..2.5).contains(&ratio), "difference ratio {ratio}");
-    // Span efficiency → 1 from above, monotonically (measured e − 1 = 0.040, 0.024, 0.016).
+    // Span efficiency → 1 from above, monotonically (measured e − 1 = 0.040, 0.023, 0.015).
     let excess: Vec<f64> = runs.iter().map(|r| r.1 - 1.0).collect();
     assert!(excess[0] > excess[1] && excess[1] > excess[2] && excess[2] > 0.0);
     assert!(excess[2] < 0.02, "e − 1 = {} at n = 160", excess[2]);
 }
 
 /// Chordwise refinement m = 1, 2, 4 at n = 20: C_L's successive differences shrink and are
-/// far below the spanwise discretization error (measured 6.4·10⁻⁵, 4.8·10⁻⁶).
+/// far below the spanwise discretization error (measured 4.8·10⁻⁵, 3.7·10⁻⁶).
 #[test]
 fn elliptic_wing_lift_converges_in_chordwise_panels() {
     let cl: Vec<f64> = [1, 2, 4]
