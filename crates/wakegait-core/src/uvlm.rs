@@ -224,7 +224,7 @@ pub enum TrailingLeg {
     /// one-axis case's mean thrust at T/100 was 4.12 mN with q = ¼, 4.64 with q = 0.1 and
     /// −2.89 with q = ½, against 4.82 at T/400 (free and prescribed wake alike). In the
     /// surface: 4.67 mN at T/100, the same T/400 limit, and Theodorsen's plunge (whose
-    /// normal velocity is small) unchanged to 10⁻⁵ (docs/uvlm.md, "The rear leg along the
+    /// normal velocity is small) unchanged to 2·10⁻⁵ (docs/uvlm.md, "The rear leg along the
     /// surface").
     ///
     /// **The spanwise limit** keeps a narrow strip's trailing ring from folding over its own
