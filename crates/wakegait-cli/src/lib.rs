@@ -28,12 +28,13 @@ pub fn check(path: &std::path::Path) -> Result<(), Failure> {
     for line in check_lines(&cases, base_dir)? {
         println!("{line}");
     }
-    // The gait's kinematics alone tell whether the two wings cross (uvlm::wing_crossing): the
-    // same warning a run prints, before the run.
+    // The gait's kinematics alone tell whether the two wings cross (uvlm::wing_crossing) and
+    // whether the UVLM's rings fold (uvlm::folded_rings): the warnings a run prints, before
+    // the run.
     for c in &cases {
-        let (_, warning) = wakegait_io::results::wing_crossing_report(&c.name, &c.params)
+        let geometry = wakegait_io::results::geometry_report(&c.name, &c.params)
             .map_err(Failure::simulation(format!("case \"{}\"", c.name)))?;
-        if let Some(w) = warning {
+        for w in geometry.warnings {
             eprintln!("{w}");
         }
     }

@@ -144,10 +144,11 @@ pub fn run_cases(
             }
             summary["free_flight"] = extra.clone();
         }
-        let (crossing, warning) = results::wing_crossing_report(&case.name, &case.params)
+        let geometry = results::geometry_report(&case.name, &case.params)
             .map_err(Failure::simulation(format!("case \"{}\"", case.name)))?;
-        summary["wing_crossing"] = crossing;
-        if let Some(w) = warning {
+        summary["wing_crossing"] = geometry.wing_crossing;
+        summary["uvlm_folded_rings"] = geometry.folded_rings;
+        for w in geometry.warnings {
             eprintln!("{w}");
         }
         summary["simulation_time_s"] = json!(sim_time);

@@ -342,12 +342,17 @@ fn a_uvlm_run_writes_the_same_outputs() {
         let (o, out) = run_case(&format!("outputs-{model}"), &case(model));
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.success(), "{model}: {err}");
-        // The one-axis gait keeps each wing on its side: no warning, a null entry.
+        // The one-axis gait keeps each wing on its side and its rings unfolded: no warning,
+        // null entries.
         assert!(!err.contains("warning"), "{model}: {err}");
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
                 .unwrap();
         assert!(summary["cases"][0]["wing_crossing"].is_null(), "{summary}");
+        assert!(
+            summary["cases"][0]["uvlm_folded_rings"].is_null(),
+            "{summary}"
+        );
         let mut set = output_set(&out);
         for (name, csv) in &mut set {
             // The number of rolled-up vortices depends on the wake, not on the layout.
@@ -548,7 +553,8 @@ fn figures_and_vtk_files_of_a_run_are_valid() {
 /// index the wrist columns as blade-element columns and panic), and says that its wings cross
 /// under the body (uvlm.rs "Known limit"; the preset's membrane hand wings cross by 17 mm at
 /// 100 steps per cycle, validation_uvlm_geometry.rs): a warning on stderr and the
-/// `wing_crossing` entry of summary.json.
+/// `wing_crossing` entry of summary.json; and that rings of its lattice fold there (uvlm/folds.rs:
+/// measured at these panels, 2 steps at 90°–120°, an arm root's ring 36.7 mm outside).
 #[test]
 fn uvlm_three_axes_run_writes_its_figures() {
     let toml = r#"
@@ -584,6 +590,19 @@ vtk = false
     let depth = c["hand_wings"]["depth_m"].as_f64().unwrap();
     assert!(depth > 0.005 && depth <= 0.0173, "{c}");
     assert_eq!(c["hand_wings"]["edge"], "trailing", "{c}");
+    let f = &summary["cases"][0]["uvlm_folded_rings"];
+    assert!(
+        err.contains("warning: case \"uvlm3\": UVLM rings fold"),
+        "{err}"
+    );
+    assert!(f["steps"].as_u64().unwrap() >= 1, "{f}");
+    assert!(
+        f["first_phase_deg"].as_f64().unwrap() >= c["first_phase_deg"].as_f64().unwrap() - 1e-9
+            && f["last_phase_deg"].as_f64().unwrap()
+                <= c["last_phase_deg"].as_f64().unwrap() + 1e-9,
+        "{f} within {c}"
+    );
+    assert_eq!(f["deepest"]["segment"], "arm", "{f}");
     let figs = out.join("uvlm3").join("figures");
     for f in ["wing_gamma.png", "forces.png"] {
         let len = std::fs::metadata(figs.join(f))

@@ -124,6 +124,12 @@ fn twin_experiment_each_method_from_the_command_line() {
             .get("best_wing_crossing")
             .expect("design.json best_wing_crossing");
         let hands = !crossing.is_null() && !crossing["hand_wings"].is_null();
+        // The UVLM's folded rings (uvlm::folded_rings): null under the lifting line.
+        assert!(
+            d.get("best_uvlm_folded_rings")
+                .expect("design.json best_uvlm_folded_rings")
+                .is_null()
+        );
         assert_eq!(
             stderr(&o).contains("(best design)\": the two wings cross"),
             hands,

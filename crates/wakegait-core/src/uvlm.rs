@@ -69,6 +69,16 @@
 //! edge ([`TrailingLeg::StepFraction`]; measured with its spanwise limit, before its
 //! displacement was also taken along the surface). An explicit [`BoundCore::Model`] is used as given.
 //!
+//! **Folded rings** ([`folded_rings`], uvlm/folds.rs). At every output step each active ring's
+//! collocation point is tested against its own ring (inside iff it lies on the inner side of
+//! all four legs, in the plane normal to the panel): a point outside makes the influence
+//! matrix near-singular, as the tip rings did before [`TrailingLeg::StepFraction`] limited
+//! their rear legs (σ_min 0.067). `run`, `check` and `design` report the folds
+//! (`summary.json` `uvlm_folded_rings`, a warning). On the paper cases at 40 × 4 and T/100 only
+//! the arm roots' trailing rings fold, inside the wings' crossing below (three-axes preset:
+//! 15 steps at 75.6°–126.0°, 18.5 mm outside a 3.3 mm root strip; robot: 18 steps at
+//! 72°–133°, 21.8 mm); the one-axis case and PteraSoftware's have none.
+//!
 //! **Known limit: the two wings meet under the body.** On the three-axes preset the two
 //! surfaces cross the body's symmetry plane at phase 72°–126° ([`wing_crossing`], 40
 //! elements, 100 steps per cycle): the membrane's hand-wing tips by 17.3 mm (trailing edges)
@@ -177,7 +187,10 @@ use crate::simulation::{CaseParams, Progress, SimError, SimulationResult, Snapsh
 use crate::wake::{AgeLimit, RingCirculation, Wake, WakeIntegrator, WakeMode};
 use crate::wake_step::{FarWakeState, WakeStepper};
 
+mod folds;
 mod wake_motion;
+
+pub use folds::{FoldedRing, RingFolds, folded_rings};
 
 /// Default chordwise panels of the UVLM (PteraSoftware's case and K&P's examples use 4).
 pub const DEFAULT_CHORDWISE_PANELS: usize = 4;
@@ -1044,7 +1057,7 @@ pub fn wing_crossing(case: &CaseParams) -> Result<Option<WingCrossing>, SimError
             }
         }
         if crossed {
-            phases.push((case.gait.frequency * t * two_pi).rem_euclid(two_pi));
+            phases.push(case.gait.phase(t).rem_euclid(two_pi));
         }
     }
     if phases.is_empty() {

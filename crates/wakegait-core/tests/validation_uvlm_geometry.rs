@@ -314,3 +314,87 @@ fn crossing_depths_quoted_in_the_docs() {
         }
     }
 }
+
+/// `uvlm::folded_rings` (uvlm/folds.rs): a ring whose collocation point lies outside it is
+/// found where the lattice folds, and nowhere else.
+/// - The one-axis preset and PteraSoftware's case: none.
+/// - The three-axes preset (40 × 4, T/100): only inside the wings' crossing (72°–126°), the
+///   deepest on an arm wing's root strip, in the trailing row, where the two feathered roots'
+///   trailing edges pass through each other on the centre line (measured: 15 steps at
+///   75.6°–126.0°, 18.5 mm outside a 3.3 mm strip), the known limit.
+/// - Phases 290°–320° (`gait.phase_offset`), where nothing crosses, with the ¼-chord axis:
+///   none with the default rear leg; with PteraSoftware's whole-V_rel rear leg the tip rings
+///   fold (the σ_min dip of `tip_trailing_legs_keep_the_lattice_regular`), on the hand wing.
+/// - The phases reported are gait phases: with a phase offset of 90° (25 steps) the crossing
+///   and the folds are at the same phases.
+#[test]
+fn folded_rings_are_found_where_the_lattice_folds() {
+    use wakegait_core::geometry::{PitchAxis, Segment};
+    use wakegait_core::uvlm::{TrailingLeg, folded_rings};
+    let one_axis = Morphing::OneAxis {
+        humerus: presets::humerus(),
+        radius: presets::radius(),
+    };
+    assert_eq!(
+        folded_rings(&uvlm_case(one_axis, 40, 4, 100)).unwrap(),
+        None
+    );
+    let ptera = wakegait_core::fixtures::ptera_flap_case(4, 10, 30);
+    assert_eq!(folded_rings(&ptera).unwrap(), None);
+
+    let three = uvlm_case(Morphing::ThreeAxes(presets::three_axes()), 40, 4, 100);
+    let f = folded_rings(&three)
+        .unwrap()
+        .expect("folds where the wings cross");
+    let x = wing_crossing(&three).unwrap().expect("the wings cross");
+    println!(
+        "three-axes: {f:?}; crossing {:.1}-{:.1} deg",
+        x.first_phase.to_degrees(),
+        x.last_phase.to_degrees()
+    );
+    assert!(f.first_phase >= x.first_phase - 1e-9 && f.last_phase <= x.last_phase + 1e-9);
+    assert!(
+        f.deepest.section.segment == Segment::Proximal && f.deepest.section.r < 0.01,
+        "{f:?}"
+    );
+    assert_eq!(f.deepest.panel, 3, "{f:?}");
+
+    // One cycle of distinct phases (steps 0..=99) from phase 0 and from phase 90°.
+    let mut base = three.clone();
+    base.solver.steps = 99;
+    let mut shifted = base.clone();
+    shifted.gait.phase_offset = std::f64::consts::FRAC_PI_2;
+    let (f, x) = (
+        folded_rings(&base).unwrap().unwrap(),
+        wing_crossing(&base).unwrap().unwrap(),
+    );
+    let (fs, xs) = (
+        folded_rings(&shifted).unwrap().unwrap(),
+        wing_crossing(&shifted).unwrap().unwrap(),
+    );
+    assert_eq!((fs.steps, xs.steps), (f.steps, x.steps));
+    for (a, b) in [
+        (fs.first_phase, f.first_phase),
+        (fs.last_phase, f.last_phase),
+        (xs.first_phase, x.first_phase),
+        (xs.last_phase, x.last_phase),
+    ] {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+
+    let mut window = three.clone();
+    window.wing.pitch_axis = PitchAxis::ChordFraction(0.25);
+    window.gait.phase_offset = 290f64.to_radians();
+    window.solver.steps = 9; // 290°–322.4° at 3.6° per step
+    assert!(wing_crossing(&window).unwrap().is_none());
+    assert_eq!(folded_rings(&window).unwrap(), None);
+    let AeroModel::Uvlm(p) = &mut window.aero.model else {
+        unreachable!()
+    };
+    p.trailing_leg = TrailingLeg::PTERA;
+    let tips = folded_rings(&window)
+        .unwrap()
+        .expect("PteraSoftware's rule folds the tips");
+    println!("290-320 deg, PteraSoftware's rear leg: {tips:?}");
+    assert_eq!(tips.deepest.section.segment, Segment::Distal, "{tips:?}");
+}

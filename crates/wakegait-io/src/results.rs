@@ -200,19 +200,93 @@ fn side_name(s: wakegait_core::geometry::Side) -> &'static str {
     }
 }
 
-/// The wing crossing of `params` ([`wakegait_core::uvlm::wing_crossing`]) as the JSON entry
-/// of `summary.json` (`wing_crossing_json`) and the warning the CLI prints for case `case`
-/// (`wing_crossing_warning`): what `run`, `check` and `design` report.
-pub fn wing_crossing_report(
+/// What the kinematics alone tell about a case's surfaces, as `run`, `check` and `design`
+/// report it: the wing crossing ([`wakegait_core::uvlm::wing_crossing`]) and the UVLM's folded
+/// rings ([`wakegait_core::uvlm::folded_rings`]) as `summary.json` entries, and the warnings
+/// the CLI prints for case `case`.
+pub struct GeometryReport {
+    /// `wing_crossing` (`wing_crossing_json`).
+    pub wing_crossing: Value,
+    /// `uvlm_folded_rings` (`folded_rings_json`; null for the lifting line).
+    pub folded_rings: Value,
+    /// The warnings, each a line for stderr.
+    pub warnings: Vec<String>,
+}
+
+/// The [`GeometryReport`] of `params` for case `case`.
+pub fn geometry_report(
     case: &str,
     params: &wakegait_core::simulation::CaseParams,
-) -> Result<(Value, Option<String>), wakegait_core::simulation::SimError> {
+) -> Result<GeometryReport, wakegait_core::simulation::SimError> {
     let c = wakegait_core::uvlm::wing_crossing(params)?;
+    let f = wakegait_core::uvlm::folded_rings(params)?;
     let uvlm = matches!(params.aero.model, wakegait_core::aero::AeroModel::Uvlm(_));
-    Ok((
-        wing_crossing_json(c.as_ref()),
-        wing_crossing_warning(case, c.as_ref(), uvlm),
-    ))
+    Ok(GeometryReport {
+        wing_crossing: wing_crossing_json(c.as_ref()),
+        folded_rings: folded_rings_json(f.as_ref()),
+        warnings: [
+            wing_crossing_warning(case, c.as_ref(), uvlm),
+            f.as_ref().map(|f| folded_rings_warning(case, f)),
+        ]
+        .into_iter()
+        .flatten()
+        .collect(),
+    })
+}
+
+/// `summary.json`'s `uvlm_folded_rings`: null, or the output steps at which a ring of the
+/// UVLM's lattice folds over its own collocation point ([`wakegait_core::uvlm::folded_rings`]),
+/// their phase span in degrees and the deepest fold.
+fn folded_rings_json(f: Option<&wakegait_core::uvlm::RingFolds>) -> Value {
+    match f {
+        None => Value::Null,
+        Some(f) => json!({
+            "steps": f.steps,
+            "first_phase_deg": f.first_phase.to_degrees(),
+            "last_phase_deg": f.last_phase.to_degrees(),
+            "deepest": {
+                "depth_m": f.deepest.depth,
+                "time_s": f.deepest.time,
+                "chordwise_panel": f.deepest.panel,
+                "strip": f.deepest.strip,
+                "strip_width_m": f.deepest.strip_width,
+                "segment": segment_name(f.deepest.section.segment),
+                "side": side_name(f.deepest.section.side),
+                "span_position_m": f.deepest.section.r,
+            },
+        }),
+    }
+}
+
+fn segment_name(s: wakegait_core::geometry::Segment) -> &'static str {
+    match s {
+        wakegait_core::geometry::Segment::Body => "body",
+        wakegait_core::geometry::Segment::Proximal => "arm",
+        wakegait_core::geometry::Segment::Distal => "hand",
+    }
+}
+
+/// The warning the CLI prints for folded rings.
+fn folded_rings_warning(case: &str, f: &wakegait_core::uvlm::RingFolds) -> String {
+    let d = &f.deepest;
+    format!(
+        "warning: case \"{case}\": UVLM rings fold over their own collocation points at phase \
+         {:.0}°–{:.0}° ({} steps; deepest {:.1} mm outside its ring at t = {:.3} s, chordwise \
+         panel {} (0 at the leading edge) of the {} strip {:.1} mm wide at {:.3} m on the {} side): \
+         the influence matrix \
+         is near-singular there and the UVLM's loads at those steps are not to be trusted \
+         (summary.json \"uvlm_folded_rings\", README \"UVLM\")",
+        f.first_phase.to_degrees(),
+        f.last_phase.to_degrees(),
+        f.steps,
+        d.depth * 1e3,
+        d.time,
+        d.panel,
+        segment_name(d.section.segment),
+        d.strip_width * 1e3,
+        d.section.r,
+        side_name(d.section.side),
+    )
 }
 
 /// The warning the CLI prints for a crossing: where the hand wings cross (a collision), and

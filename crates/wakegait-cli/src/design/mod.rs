@@ -53,7 +53,7 @@ use wakegait_io::atomic::{append_line_durable, write_atomic};
 use wakegait_io::config::{self, Case};
 use wakegait_io::design_config;
 use wakegait_io::evaluations::{ParsedLog, log_header, log_text, record_line};
-use wakegait_io::results::{wake_points_csv, wing_crossing_report};
+use wakegait_io::results::{geometry_report, wake_points_csv};
 
 use crate::Failure;
 
@@ -216,11 +216,11 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
     if matches!(cfg.search.method, Method::Grid(_)) && cfg.space.dim() >= 2 {
         report::rms_map(&figures, case, &cfg.space, &result.records, &best)?;
     }
-    // Where the best design's wings cross (uvlm::wing_crossing; design.json and a warning).
-    let (crossing, warning) =
-        wing_crossing_report(&format!("{} (best design)", case.name), &best_params)
-            .map_err(Failure::simulation("best design"))?;
-    if let Some(w) = warning {
+    // Where the best design's wings cross and its UVLM rings fold (uvlm::wing_crossing,
+    // uvlm::folded_rings; design.json and warnings).
+    let geometry = geometry_report(&format!("{} (best design)", case.name), &best_params)
+        .map_err(Failure::simulation("best design"))?;
+    for w in &geometry.warnings {
         eprintln!("{w}");
     }
     let mut summary = report::design_json(
@@ -233,7 +233,8 @@ pub fn design(case_path: &Path, out: &Path, resume: bool) -> Result<(), Failure>
         bat.as_ref(),
         [started.elapsed().as_secs_f64(), search_time, target_time],
     );
-    summary["best_wing_crossing"] = crossing;
+    summary["best_wing_crossing"] = geometry.wing_crossing;
+    summary["best_uvlm_folded_rings"] = geometry.folded_rings;
     write_json(&out.join("design.json"), &summary)?;
     let best_text = names
         .iter()
