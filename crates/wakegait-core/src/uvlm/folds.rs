@@ -39,7 +39,7 @@ pub struct FoldedRing {
     /// The wing section of the strip's first column (side, segment, span position from the
     /// segment's root; a body section between the two wing roots).
     pub section: Section,
-    /// Width of that strip at its trailing edge \[m\].
+    /// Width of that strip at the trailing ring's rear leg \[m\].
     pub strip_width: f64,
 }
 
