@@ -393,7 +393,9 @@ fn print_default_is_a_valid_case_file() {
 
 /// `wakegait check` says where a gait's wings cross before anything runs: the three-axes
 /// preset's membrane hand wings cross under the UVLM (a warning), the lifting line's pose
-/// hand wings do not (its arm roots do, inside the body: no warning).
+/// hand wings do not (its arm roots do, inside the body: no warning). Under the UVLM it also
+/// says where the lattice's rings fold (uvlm::folded_rings: the arm roots inside the
+/// crossing); the lifting line has no lattice.
 #[test]
 fn check_warns_where_the_wings_cross() {
     let dir = temp_dir("check-crossing");
@@ -413,6 +415,11 @@ fn check_warns_where_the_wings_cross() {
         assert_eq!(
             err.contains("warning: case \"x\": the two wings cross the symmetry plane")
                 && err.contains("the hand wings by"),
+            warns,
+            "{model}: {err}"
+        );
+        assert_eq!(
+            err.contains("warning: case \"x\": UVLM rings fold"),
             warns,
             "{model}: {err}"
         );

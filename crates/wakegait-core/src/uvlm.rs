@@ -654,7 +654,7 @@ fn lattice(
         normal,
         area,
         edges,
-        gap: vec![false; n],
+        gap: gap.to_vec(),
         cores: Vec::new(),
     }
 }
@@ -776,7 +776,6 @@ fn lattice_at(
             lattice(m, (&ws, &ws, &wm), dt, (params.trailing_leg, &gap), dt)
         }
     };
-    lat.gap = gap;
     let (base, capped) = params.bound_core.resolve(kin.wing.params.mean_chord, m);
     lat.cores = lat.edge_cores(base, capped);
     Ok(lat)

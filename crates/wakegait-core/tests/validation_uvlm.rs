@@ -180,6 +180,17 @@ fn flapping_case(mode: WakeMode, steps: usize) -> CaseParams {
     case
 }
 
+/// The force of every step from step 48 (the second cycle of `flapping_case`) with the wake
+/// rows thinned to every `k`-th (`wake.shed_interval`).
+fn forces_from_step_48(case: &CaseParams, k: usize) -> Vec<wakegait_core::kinematics::V3> {
+    let mut c = case.clone();
+    c.wake.shed_interval = k;
+    simulate(&c, &mut |_| {}).unwrap().records[48..]
+        .iter()
+        .map(|x| x.force)
+        .collect()
+}
+
 /// The free wake's time step (module `uvlm::wake_motion`, "Wake time step"): the wake moves
 /// every k aero steps over Δt_w = kΔt (RK4, far wake extrapolated), its rows older than k
 /// steps thinned to every k-th. A flapping wing (25° flap, 2 Hz, U = 1 m/s, 12 elements × 2
@@ -195,14 +206,8 @@ fn flapping_case(mode: WakeMode, steps: usize) -> CaseParams {
 fn free_wake_step_keeps_the_mean_force() {
     let case = flapping_case(WakeMode::Free, 72);
     let mean = |k: usize| {
-        let mut c = case.clone();
-        c.wake.shed_interval = k;
-        let r = simulate(&c, &mut |_| {}).unwrap();
-        let last = &r.records[48..];
-        last.iter()
-            .map(|x| x.force)
-            .sum::<wakegait_core::kinematics::V3>()
-            / last.len() as f64
+        let f = forces_from_step_48(&case, k);
+        f.iter().sum::<wakegait_core::kinematics::V3>() / f.len() as f64
     };
     let f1 = mean(1);
     for k in [2, 4] {
@@ -229,14 +234,7 @@ fn free_wake_step_keeps_the_mean_force() {
 #[test]
 fn thinned_wake_does_not_ripple_the_loads() {
     let case = flapping_case(WakeMode::Prescribed, 96);
-    let run = |k: usize| {
-        let mut c = case.clone();
-        c.wake.shed_interval = k;
-        simulate(&c, &mut |_| {}).unwrap().records[48..]
-            .iter()
-            .map(|x| x.force)
-            .collect::<Vec<_>>()
-    };
+    let run = |k: usize| forces_from_step_48(&case, k);
     let ripple = |f: &[wakegait_core::kinematics::V3]| {
         let mut d: Vec<f64> = f
             .windows(3)

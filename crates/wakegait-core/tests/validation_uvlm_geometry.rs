@@ -358,6 +358,28 @@ fn folded_rings_are_found_where_the_lattice_folds() {
         "{f:?}"
     );
     assert_eq!(f.deepest.panel, 3, "{f:?}");
+    // The numbers the docs quote (uvlm.rs "Folded rings", docs/uvlm.md), to their printed
+    // digits: the preset, the built-in robot, and the preset with PteraSoftware's rear leg.
+    let mm = |x: f64| (x * 1e4).round() / 10.0;
+    assert_eq!(
+        (f.steps, mm(f.deepest.depth), mm(f.deepest.strip_width)),
+        (15, 18.5, 3.3)
+    );
+    let mut robot = three.clone();
+    robot.wing.planform = Planform::Armwing {
+        proximal_chord: 0.1763,
+        distal_sweep: 10.31f64.to_radians(),
+    };
+    let fr = folded_rings(&robot)
+        .unwrap()
+        .expect("the robot's rings fold");
+    assert_eq!((fr.steps, mm(fr.deepest.depth)), (18, 21.8), "{fr:?}");
+    let mut whole = three.clone();
+    let AeroModel::Uvlm(p) = &mut whole.aero.model else {
+        unreachable!()
+    };
+    p.trailing_leg = TrailingLeg::PTERA;
+    assert_eq!(folded_rings(&whole).unwrap().map(|f| f.steps), Some(68));
 
     // One cycle of distinct phases (steps 0..=99) from phase 0 and from phase 90°.
     let mut base = three.clone();
@@ -397,4 +419,11 @@ fn folded_rings_are_found_where_the_lattice_folds() {
         .expect("PteraSoftware's rule folds the tips");
     println!("290-320 deg, PteraSoftware's rear leg: {tips:?}");
     assert_eq!(tips.deepest.section.segment, Segment::Distal, "{tips:?}");
+    // Every step of the window, 0.18 mm outside a 0.52 mm tip strip (docs/uvlm.md).
+    assert_eq!(tips.steps, 10, "{tips:?}");
+    assert!(
+        (tips.deepest.depth * 1e3 * 100.0).round() == 18.0
+            && (tips.deepest.strip_width * 1e3 * 100.0).round() == 52.0,
+        "{tips:?}"
+    );
 }
